@@ -1,0 +1,38 @@
+"""Exceptions raised by ndob.
+
+Every error that reaches a user names the problem and what to do about it. The CLI prints
+`NdobError` messages on one line and exits non-zero, without a traceback.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class NdobError(Exception):
+    """Base class of every error ndob raises on purpose."""
+
+
+class ConfigError(NdobError, ValueError):
+    """A scenario file, design or argument is invalid (unknown key, wrong type, bad value)."""
+
+
+class ShapeError(NdobError, ValueError):
+    """An array has the wrong shape or contains non-finite values."""
+
+
+class ModelError(NdobError, ValueError):
+    """A robot model cannot be built (missing file, unknown frame, malformed table)."""
+
+
+class SimulationDiverged(NdobError, RuntimeError):
+    """The closed loop produced a non-finite or out-of-bound state.
+
+    `partial` holds the result up to the last good sample, so nothing computed is lost.
+    """
+
+    def __init__(self, message: str, time: float, variable: str, partial: Any = None) -> None:
+        super().__init__(message)
+        self.time = time
+        self.variable = variable
+        self.partial = partial
