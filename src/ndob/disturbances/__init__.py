@@ -1,0 +1,27 @@
+"""Disturbance terms: each returns a joint torque that enters τ_d of eq. (1).
+
+Every term implements the `Disturbance` contract:
+
+- `torque(t, q, dq, plant) -> (n,)`: its contribution to τ_d at time t and state (q, q̇);
+  `plant` is the plant's manipulator model (needed to map end-effector wrenches).
+- `breakpoints(t_end) -> tuple[float, ...]`: the times in (0, t_end) where the term jumps,
+  so that the integrator can land exactly on them.
+
+Terms compose with `DisturbanceSum` (or `+`).
+"""
+
+from ndob.disturbances.base import Disturbance, DisturbanceSum, NoDisturbance
+from ndob.disturbances.friction import StribeckFriction
+from ndob.disturbances.torques import ConstantTorque, SinusoidalTorque, StepTorque
+from ndob.disturbances.wrench import EndEffectorWrench
+
+__all__ = [
+    "ConstantTorque",
+    "Disturbance",
+    "DisturbanceSum",
+    "EndEffectorWrench",
+    "NoDisturbance",
+    "SinusoidalTorque",
+    "StepTorque",
+    "StribeckFriction",
+]

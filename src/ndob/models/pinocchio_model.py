@@ -1,0 +1,329 @@
+"""Any serial manipulator through Pinocchio: a constant `pinocchio.Model` plus one `Data`.
+
+`PinocchioModel` satisfies the manipulator contract of `ndob.models.base` for a robot described
+by a URDF, an MJCF or a DH table (`ndob.models.dh`). Each call fills one reused
+`pinocchio.Data` workspace and returns **copies**, so the arrays belong to the caller:
+
+| contract function        | Pinocchio algorithm                                              |
+|--------------------------|------------------------------------------------------------------|
+| `mass_matrix(q)`         | `crba` (upper triangle, mirrored), including `model.armature`    |
+| `coriolis_matrix(q, dq)` | `computeCoriolisMatrix`: Christoffel-consistent, Ṁ − 2C skew     |
+| `gravity(q)`             | `computeGeneralizedGravity`: G(q) = ∂U/∂q                        |
+| `bias_forces(q, dq)`     | `nonLinearEffects`: C(q, q̇) q̇ + G(q) (RNEA with q̈ = 0)          |
+| `jacobian(q)`            | `computeFrameJacobian(..., LOCAL_WORLD_ALIGNED)`: [v; ω] of the  |
+|                          | tool frame origin in base axes (Pinocchio puts linear rows first) |
+| `tool_pose(q)`           | `forwardKinematics` + `updateFramePlacement`                     |
+
+Only one-degree-of-freedom revolute and prismatic joints are supported. Unbounded revolute
+joints (URDF `continuous`, Pinocchio `RUB*`, nq = 2) are handled: ndob's angle q is mapped to
+Pinocchio's (cos q, sin q). Any other joint (free flyer, spherical, helical, mimic, ...) is a
+`ModelError`; lock it with `locked_joints` if it is a gripper or similar.
+
+**Friction is not dynamics here.** Joint friction and damping declared in the file (URDF
+`<dynamics damping friction>`, MJCF `damping`, `frictionloss`) are read by Pinocchio into
+`model.damping` and `model.friction`, which Pinocchio's rigid-body algorithms ignore. ndob
+exposes them as `declared_friction` so they can be turned into a friction *disturbance*
+(`declared_friction.as_stribeck()`), which is how the paper treats friction (eq. 18).
+
+The shared `Data` workspace makes a `PinocchioModel` cheap in a hot loop but **not
+thread-safe**: give each thread or process its own (pickling rebuilds a fresh workspace).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from ndob.errors import ModelError, ShapeError
+from ndob.models.base import FloatArray, JointKind
+
+if TYPE_CHECKING:
+    from ndob.disturbances import StribeckFriction
+
+_REVOLUTE = frozenset(
+    {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+)
+_REVOLUTE_UNBOUNDED = frozenset(
+    {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}
+)
+_PRISMATIC = frozenset(
+    {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+)
+
+
+@dataclass(frozen=True)
+class DeclaredFriction:
+    """Joint friction declared in a robot file, one entry per joint.
+
+    `coulomb` (N·m or N) comes from URDF `friction` / MJCF `frictionloss`, `viscous`
+    (N·m·s/rad or N·s/m) from `damping`. Pinocchio's dynamics ignore both.
+    """
+
+    coulomb: tuple[float, ...]
+    viscous: tuple[float, ...]
+
+    @property
+    def is_zero(self) -> bool:
+        """True when the file declares no friction at all."""
+        return not any(self.coulomb) and not any(self.viscous)
+
+    def as_stribeck(self) -> StribeckFriction:
+        """The declared numbers as a Stribeck friction disturbance, eq. (18).
+
+        With F_s = F_c the Stribeck term vanishes, so this is Coulomb plus viscous friction,
+        τ_f = F_c sgn(q̇) + F_v q̇; the Stribeck velocity (set to 1) has no effect.
+        """
+        from ndob.disturbances import StribeckFriction  # lazy: disturbances import models
+
+        n = len(self.coulomb)
+        return StribeckFriction(
+            coulomb=self.coulomb,
+            static=self.coulomb,
+            viscous=self.viscous,
+            stribeck_velocity=(1.0,) * n,
+        )
+
+
+def _joint_kinds(model: pin.Model) -> tuple[tuple[JointKind, ...], bool]:
+    """Kinds of the model's joints and whether any is an unbounded (nq = 2) revolute."""
+    kinds: list[JointKind] = []
+    unbounded = False
+    for jid in range(1, model.njoints):
+        short = model.joints[jid].shortname()
+        if short in _REVOLUTE:
+            kinds.append(JointKind.REVOLUTE)
+        elif short in _REVOLUTE_UNBOUNDED:
+            kinds.append(JointKind.REVOLUTE)
+            unbounded = True
+        elif short in _PRISMATIC:
+            kinds.append(JointKind.PRISMATIC)
+        else:
+            raise ModelError(
+                f"joint {model.names[jid]!r} is a {short}; ndob supports only one-degree-of-"
+                "freedom revolute and prismatic joints. Lock it with locked_joints=[...] or "
+                "remove it from the robot description."
+            )
+    if not kinds:
+        raise ModelError(f"robot {model.name!r} has no joints; nothing to control")
+    return tuple(kinds), unbounded
+
+
+def _frame_list(model: pin.Model, limit: int = 25) -> str:
+    names = [f.name for f in model.frames]
+    shown = ", ".join(repr(n) for n in names[:limit])
+    more = f", ... ({len(names) - limit} more)" if len(names) > limit else ""
+    return shown + more
+
+
+@dataclass(frozen=True, eq=False)
+class PinocchioModel:
+    """A manipulator given by a `pinocchio.Model` (see the module docs for the algorithms).
+
+    `PinocchioModel(pin_model, tool_frame=None, name=None)` copies `pin_model`, so later
+    changes to the caller's model do not leak in. `tool_frame` names the frame whose origin
+    and orientation `jacobian` and `tool_pose` describe; the default is the model's last
+    frame. `pin_model` and `pin_data` are exposed for running other Pinocchio algorithms;
+    do not modify them (build a new model with `with_payload` or `scaled` instead).
+    """
+
+    pin_model: pin.Model = field(repr=False)
+    tool_frame: str | None = None
+    name: str | None = None
+    pin_data: pin.Data = field(init=False, repr=False)
+    _tool_id: int = field(init=False, repr=False)
+    _kinds: tuple[JointKind, ...] = field(init=False, repr=False)
+    _unbounded: bool = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.pin_model, pin.Model):
+            raise ModelError(f"PinocchioModel needs a pinocchio.Model, got {type(self.pin_model)}")
+        model = copy.deepcopy(self.pin_model)
+        kinds, unbounded = _joint_kinds(model)
+        tool = self.tool_frame if self.tool_frame is not None else model.frames[-1].name
+        if not model.existFrame(tool):
+            raise ModelError(
+                f"tool frame {tool!r} does not exist in robot {model.name!r}; "
+                f"available frames: {_frame_list(model)}"
+            )
+        object.__setattr__(self, "pin_model", model)
+        object.__setattr__(self, "tool_frame", tool)
+        object.__setattr__(self, "name", self.name or model.name or "pinocchio")
+        object.__setattr__(self, "pin_data", model.createData())
+        object.__setattr__(self, "_tool_id", int(model.getFrameId(tool)))
+        object.__setattr__(self, "_kinds", kinds)
+        object.__setattr__(self, "_unbounded", unbounded)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Rebuild rather than pickle the Data workspace: each copy gets its own.
+        return (PinocchioModel, (self.pin_model, self.tool_frame, self.name))
+
+    def __repr__(self) -> str:
+        return f"PinocchioModel(name={self.name!r}, n_joints={self.n_joints}, tool={self.tool_frame!r})"
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.pin_model.nv)
+
+    @property
+    def joint_kinds(self) -> tuple[JointKind, ...]:
+        return self._kinds
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(self.pin_model.names[j] for j in range(1, self.pin_model.njoints))
+
+    @property
+    def declared_friction(self) -> DeclaredFriction:
+        """Friction and damping declared in the robot file (ignored by the dynamics)."""
+        return DeclaredFriction(
+            coulomb=tuple(float(x) for x in self.pin_model.friction),
+            viscous=tuple(float(x) for x in self.pin_model.damping),
+        )
+
+    def configuration(self, q: ArrayLike) -> FloatArray:
+        """Pinocchio's configuration vector for joint positions q (nq ≥ n with RUB joints)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n_joints,):
+            raise ShapeError(
+                f"q for {self.name!r} must have shape ({self.n_joints},), got {q.shape}"
+            )
+        if not self._unbounded:
+            return q
+        model = self.pin_model
+        out = np.empty(model.nq)
+        for jid in range(1, model.njoints):
+            joint = model.joints[jid]
+            angle = q[joint.idx_v]
+            if joint.nq == 2:
+                out[joint.idx_q], out[joint.idx_q + 1] = np.cos(angle), np.sin(angle)
+            else:
+                out[joint.idx_q] = angle
+        return out
+
+    def _v(self, dq: ArrayLike) -> FloatArray:
+        dq = np.asarray(dq, dtype=float)
+        if dq.shape != (self.n_joints,):
+            raise ShapeError(
+                f"dq for {self.name!r} must have shape ({self.n_joints},), got {dq.shape}"
+            )
+        return dq
+
+    def mass_matrix(self, q: FloatArray) -> FloatArray:
+        """M(q) by the composite rigid-body algorithm (Pinocchio fills the upper triangle)."""
+        upper = pin.crba(self.pin_model, self.pin_data, self.configuration(q))
+        return np.triu(upper) + np.triu(upper, 1).T
+
+    def coriolis_matrix(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """C(q, q̇) with Ṁ − 2C skew-symmetric (Pinocchio's Christoffel-consistent form)."""
+        cor = pin.computeCoriolisMatrix(
+            self.pin_model, self.pin_data, self.configuration(q), self._v(dq)
+        )
+        return np.array(cor, dtype=float, copy=True)
+
+    def gravity(self, q: FloatArray) -> FloatArray:
+        """G(q) = ∂U/∂q for the model's gravity vector."""
+        grav = pin.computeGeneralizedGravity(self.pin_model, self.pin_data, self.configuration(q))
+        return np.array(grav, dtype=float, copy=True)
+
+    def bias_forces(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """C(q, q̇) q̇ + G(q): inverse dynamics with zero acceleration."""
+        nle = pin.nonLinearEffects(
+            self.pin_model, self.pin_data, self.configuration(q), self._v(dq)
+        )
+        return np.array(nle, dtype=float, copy=True)
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """6×n geometric Jacobian of the tool frame origin in base axes, rows [v; ω]."""
+        jac = pin.computeFrameJacobian(
+            self.pin_model,
+            self.pin_data,
+            self.configuration(q),
+            self._tool_id,
+            pin.LOCAL_WORLD_ALIGNED,
+        )
+        return np.array(jac, dtype=float, copy=True)
+
+    def tool_pose(self, q: FloatArray) -> FloatArray:
+        """4×4 homogeneous transform of the tool frame in the base frame."""
+        pin.forwardKinematics(self.pin_model, self.pin_data, self.configuration(q))
+        placement = pin.updateFramePlacement(self.pin_model, self.pin_data, self._tool_id)
+        return np.array(placement.homogeneous, dtype=float, copy=True)
+
+
+def _lock(model: pin.Model, locked: Sequence[str] | Mapping[str, float]) -> pin.Model:
+    """`model` with the named joints fixed (at neutral, or at the given positions)."""
+    if not locked:
+        return model
+    positions = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
+    unknown = [n for n in positions if not model.existJointName(n)]
+    if unknown:
+        names = [model.names[j] for j in range(1, model.njoints)]
+        raise ModelError(f"cannot lock unknown joints {unknown}; the joints are {names}")
+    reference = pin.neutral(model)
+    ids = []
+    for joint_name, value in positions.items():
+        jid = model.getJointId(joint_name)
+        ids.append(jid)
+        if value is not None:
+            if model.joints[jid].nq != 1:
+                raise ModelError(f"joint {joint_name!r} has nq != 1; lock it at neutral instead")
+            reference[model.joints[jid].idx_q] = float(value)
+    return pin.buildReducedModel(model, ids, reference)
+
+
+def _existing(path: str | Path, kind: str) -> Path:
+    p = Path(path).expanduser()
+    if not p.is_file():
+        raise ModelError(
+            f"{kind} file {str(p)!r} does not exist; check the path "
+            "(bundled robots are listed by ndob.models.available())"
+        )
+    return p
+
+
+def from_urdf(
+    path: str | Path,
+    tool_frame: str | None = None,
+    locked_joints: Sequence[str] | Mapping[str, float] = (),
+    name: str | None = None,
+) -> PinocchioModel:
+    """A `PinocchioModel` from a URDF file (meshes are not loaded: dynamics only).
+
+    `tool_frame` defaults to the last frame Pinocchio creates (usually the end of the chain).
+    `locked_joints` are fixed (at their neutral position, or at the value given in a
+    mapping) with `pinocchio.buildReducedModel`; their bodies are merged into the parent
+    link, e.g. a gripper's fingers.
+    """
+    p = _existing(path, "URDF")
+    try:
+        model = pin.buildModelFromUrdf(str(p))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"Pinocchio could not read the URDF {str(p)!r}: {exc}") from exc
+    return PinocchioModel(_lock(model, locked_joints), tool_frame=tool_frame, name=name)
+
+
+def from_mjcf(
+    path: str | Path,
+    tool_frame: str | None = None,
+    locked_joints: Sequence[str] | Mapping[str, float] = (),
+    name: str | None = None,
+) -> PinocchioModel:
+    """A `PinocchioModel` from a MuJoCo MJCF file via `pinocchio.buildModelFromMJCF`.
+
+    Bodies become BODY frames and sites OP_FRAME frames, so a `<site>` makes a good tool
+    frame. Joint `armature` enters M as in MuJoCo; `damping` and `frictionloss` are only
+    declared (see `declared_friction`). Contacts, actuators and tendons are ignored.
+    """
+    p = _existing(path, "MJCF")
+    try:
+        model = pin.buildModelFromMJCF(str(p))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"Pinocchio could not read the MJCF {str(p)!r}: {exc}") from exc
+    return PinocchioModel(_lock(model, locked_joints), tool_frame=tool_frame, name=name)

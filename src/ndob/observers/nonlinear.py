@@ -1,0 +1,147 @@
+"""The nonlinear disturbance observers of the paper, eqs. (2), (5)–(7) and (11)–(14)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ndob._validate import FloatArray, as_matrix, require_positive, require_spd
+from ndob.errors import ConfigError
+from ndob.models.base import Manipulator
+from ndob.sample import Sample
+
+
+@dataclass(frozen=True)
+class NoObserver:
+    """τ̂_d = 0: plain computed torque when wrapped by `DisturbanceCompensated`."""
+
+    n_joints: int
+
+    def initial_state(self, sample: Sample) -> FloatArray:
+        return np.zeros(0)
+
+    def estimate(self, state: FloatArray, sample: Sample) -> FloatArray:
+        return np.zeros(self.n_joints)
+
+    def derivative(self, state: FloatArray, sample: Sample, torque: FloatArray) -> FloatArray:
+        return np.zeros(0)
+
+
+@dataclass(frozen=True)
+class AccelerationObserver:
+    """Eq. (2): dτ̂_d/dt = −L τ̂_d + L (M(q) q̈ + C(q, q̇) q̇ + G(q) − τ), constant gain L.
+
+    State: τ̂_d itself, τ̂_d(0) = 0. It uses `sample.ddq`, which in the sampled-data loop is
+    the backward difference of the measured velocities (noise included).
+    """
+
+    model: Manipulator
+    gain: FloatArray
+
+    @classmethod
+    def create(cls, model: Manipulator, gain: ArrayLike) -> AccelerationObserver:
+        gain_m = require_spd(as_matrix(gain, model.n_joints, "observer gain L"), "observer gain L")
+        return cls(model, gain_m)
+
+    @property
+    def n_joints(self) -> int:
+        return self.model.n_joints
+
+    def initial_state(self, sample: Sample) -> FloatArray:
+        return np.zeros(self.n_joints)
+
+    def estimate(self, state: FloatArray, sample: Sample) -> FloatArray:
+        return state.copy()
+
+    def derivative(self, state: FloatArray, sample: Sample, torque: FloatArray) -> FloatArray:
+        inverse_dynamics = self.model.mass_matrix(sample.q) @ sample.ddq + self.model.bias_forces(
+            sample.q, sample.dq
+        )
+        return self.gain @ (inverse_dynamics - torque - state)
+
+
+GainFunction = Callable[[FloatArray, FloatArray], FloatArray]
+
+
+@dataclass(frozen=True)
+class NonlinearObserver:
+    """Eqs. (5)–(7): the acceleration-free observer with a general gain L(q, q̇) and p(q, q̇).
+
+        ż    = −L z + L (C q̇ + G − τ − p)
+        τ̂_d  = z + p
+
+    The caller guarantees dp/dt = L M q̈ (eq. 6); then the estimation error obeys (8).
+    State: z, with z(0) = −p(q(0), q̇(0)) so that τ̂_d(0) = 0 (NOTES.md §6).
+    """
+
+    model: Manipulator
+    gain: GainFunction
+    auxiliary: GainFunction
+
+    @property
+    def n_joints(self) -> int:
+        return self.model.n_joints
+
+    def initial_state(self, sample: Sample) -> FloatArray:
+        return -np.asarray(self.auxiliary(sample.q, sample.dq), dtype=float)
+
+    def estimate(self, state: FloatArray, sample: Sample) -> FloatArray:
+        return state + self.auxiliary(sample.q, sample.dq)
+
+    def derivative(self, state: FloatArray, sample: Sample, torque: FloatArray) -> FloatArray:
+        gain = self.gain(sample.q, sample.dq)
+        p = self.auxiliary(sample.q, sample.dq)
+        bias = self.model.bias_forces(sample.q, sample.dq)
+        return gain @ (bias - torque - p - state)
+
+
+CouplingSign = Literal["corrected", "printed"]
+
+
+@dataclass(frozen=True)
+class PaperObserver:
+    """The paper's observer, eqs. (11), (13), (14): L = α M⁻¹(q), p = α q̇, and
+
+        ż    = −L z + L (C q̇ + G − τ − p) ∓ M⁻¹(q) (Δq̇ + γ Δq)
+        τ̂_d  = z + α q̇
+
+    With `coupling_sign="corrected"` (default) the coupling term enters with a **minus**
+    sign, the one for which the cross terms of V̇ cancel and V̇ is exactly (15) (NOTES.md
+    §1). `coupling_sign="printed"` uses the + of (11) as printed, which can destabilise the
+    loop. Δq = q_d − q, Δq̇ = q̇_d − q̇.
+    """
+
+    model: Manipulator
+    alpha: float
+    gamma: float
+    coupling_sign: CouplingSign = "corrected"
+
+    def __post_init__(self) -> None:
+        require_positive(self.alpha, "observer alpha")
+        require_positive(self.gamma, "observer gamma")
+        if self.coupling_sign not in ("corrected", "printed"):
+            raise ConfigError(
+                f"coupling_sign must be 'corrected' or 'printed', got {self.coupling_sign!r}"
+            )
+
+    @property
+    def n_joints(self) -> int:
+        return self.model.n_joints
+
+    def initial_state(self, sample: Sample) -> FloatArray:
+        return -self.alpha * sample.dq
+
+    def estimate(self, state: FloatArray, sample: Sample) -> FloatArray:
+        return state + self.alpha * sample.dq
+
+    def derivative(self, state: FloatArray, sample: Sample, torque: FloatArray) -> FloatArray:
+        s = sample.velocity_error + self.gamma * sample.position_error
+        sign = -1.0 if self.coupling_sign == "corrected" else 1.0
+        bias = self.model.bias_forces(sample.q, sample.dq)
+        # −L z + L(Cq̇ + G − τ − p) ∓ M⁻¹ s = M⁻¹ [α (Cq̇ + G − τ − α q̇ − z) ∓ s], one solve.
+        rhs = self.alpha * (bias - torque - self.alpha * sample.dq - state) + sign * s
+        return np.linalg.solve(self.model.mass_matrix(sample.q), rhs)

@@ -1,0 +1,194 @@
+"""Reference trajectories q_d(t) with q̇_d(t) and q̈_d(t), one entry per joint.
+
+Every reference implements:
+
+- `evaluate(t) -> ReferenceSample` with `position`, `velocity`, `acceleration` (n,);
+- `breakpoints(t_end) -> tuple[float, ...]`: the times in (0, t_end) where q_d, q̇_d or q̈_d
+  jump, which the simulator lands on exactly;
+- `n_joints`.
+
+All signals are right-continuous at their discontinuities. Between the edges of a square
+wave or a step, q̇_d = q̈_d = 0 (NOTES.md §6).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ndob._validate import FloatArray, as_vector
+from ndob.errors import ConfigError
+
+
+class ReferenceSample(NamedTuple):
+    """q_d, q̇_d, q̈_d at one instant."""
+
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+
+
+@runtime_checkable
+class Reference(Protocol):
+    @property
+    def n_joints(self) -> int: ...
+
+    def evaluate(self, t: float) -> ReferenceSample: ...
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]: ...
+
+
+def _frozen(value: ArrayLike, n: int, name: str) -> tuple[float, ...]:
+    return tuple(float(x) for x in as_vector(value, n, name))
+
+
+def _positive(values: tuple[float, ...], name: str) -> None:
+    if min(values) <= 0:
+        raise ConfigError(f"{name} must be positive, got {list(values)}")
+
+
+@dataclass(frozen=True)
+class SquareWave:
+    """q_d = offset + amplitude for the first half of each period, offset − amplitude after.
+
+    Per joint: `amplitude` (rad or m), `period` (s), `offset`. Edges at multiples of
+    period/2.
+    """
+
+    amplitude: tuple[float, ...]
+    period: tuple[float, ...]
+    offset: tuple[float, ...]
+
+    @classmethod
+    def create(cls, amplitude: ArrayLike, period: ArrayLike, offset: ArrayLike = 0.0) -> SquareWave:
+        n = np.size(amplitude)
+        obj = cls(_frozen(amplitude, n, "amplitude"), _frozen(period, n, "period"), _frozen(offset, n, "offset"))
+        _positive(obj.period, "square-wave period")
+        return obj
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.amplitude)
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        period = np.asarray(self.period)
+        phase = np.mod(t, period)
+        # Snap phases within rounding of an edge onto the edge, so t = k·T/2 is right-continuous.
+        half = 0.5 * period
+        first = phase < half - 1e-12 * period
+        first |= np.isclose(phase, period, rtol=0.0, atol=1e-12 * period)
+        sign = np.where(first, 1.0, -1.0)
+        zeros = np.zeros(self.n_joints)
+        return ReferenceSample(np.asarray(self.offset) + sign * np.asarray(self.amplitude), zeros, zeros.copy())
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        edges: set[float] = set()
+        for p in self.period:
+            k = 1
+            while k * p / 2 < t_end:
+                edges.add(round(k * p / 2, 12))
+                k += 1
+        return tuple(sorted(edges))
+
+
+@dataclass(frozen=True)
+class Step:
+    """q_d = initial for t < time, final for t ≥ time (per joint)."""
+
+    initial: tuple[float, ...]
+    final: tuple[float, ...]
+    time: tuple[float, ...]
+
+    @classmethod
+    def create(cls, initial: ArrayLike, final: ArrayLike, time: ArrayLike) -> Step:
+        n = np.size(final)
+        return cls(_frozen(initial, n, "initial"), _frozen(final, n, "final"), _frozen(time, n, "time"))
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.final)
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        pos = np.where(t >= np.asarray(self.time), self.final, self.initial).astype(float)
+        zeros = np.zeros(self.n_joints)
+        return ReferenceSample(pos, zeros, zeros.copy())
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        return tuple(sorted({t for t in self.time if 0.0 < t < t_end}))
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """q_d = offset + amplitude · sin(2π frequency t + phase) (per joint, frequency in Hz)."""
+
+    amplitude: tuple[float, ...]
+    frequency: tuple[float, ...]
+    phase: tuple[float, ...]
+    offset: tuple[float, ...]
+
+    @classmethod
+    def create(
+        cls, amplitude: ArrayLike, frequency: ArrayLike, phase: ArrayLike = 0.0, offset: ArrayLike = 0.0
+    ) -> Sinusoid:
+        n = np.size(amplitude)
+        return cls(
+            _frozen(amplitude, n, "amplitude"),
+            _frozen(frequency, n, "frequency"),
+            _frozen(phase, n, "phase"),
+            _frozen(offset, n, "offset"),
+        )
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.amplitude)
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        w = 2.0 * np.pi * np.asarray(self.frequency)
+        arg = w * t + np.asarray(self.phase)
+        amp = np.asarray(self.amplitude)
+        return ReferenceSample(
+            np.asarray(self.offset) + amp * np.sin(arg), amp * w * np.cos(arg), -amp * w * w * np.sin(arg)
+        )
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        return ()
+
+
+@dataclass(frozen=True)
+class Quintic:
+    """Point-to-point move from `start` to `goal` over [t_start, t_start + duration].
+
+    The quintic s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, τ = (t − t_start)/duration, has zero velocity and
+    acceleration at both ends; q_d is held at `start` before and at `goal` after the move.
+    q̈_d is continuous, so the move adds no breakpoints beyond its two ends.
+    """
+
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    t_start: float
+    duration: float
+
+    @classmethod
+    def create(cls, start: ArrayLike, goal: ArrayLike, t_start: float = 0.0, duration: float = 1.0) -> Quintic:
+        n = np.size(goal)
+        if not duration > 0:
+            raise ConfigError(f"quintic duration must be positive, got {duration}")
+        return cls(_frozen(start, n, "start"), _frozen(goal, n, "goal"), float(t_start), float(duration))
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.goal)
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        tau = min(max((t - self.t_start) / self.duration, 0.0), 1.0)
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        ds = 30.0 * tau**2 * (1.0 - tau) ** 2 / self.duration
+        dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / self.duration**2
+        delta = np.asarray(self.goal) - np.asarray(self.start)
+        return ReferenceSample(np.asarray(self.start) + s * delta, ds * delta, dds * delta)
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        return tuple(t for t in (self.t_start, self.t_start + self.duration) if 0.0 < t < t_end)

@@ -1,0 +1,128 @@
+"""One labelled result object for every simulation (`SimulationResult`).
+
+Plotting (`ndob.io.figures`), reports and file formats read this object; it knows nothing
+about them except its own CSV/JSON round trip.
+
+Arrays are sampled at the control instants t_k = k T (k = 0..N), one row per instant:
+
+| field          | meaning                                                  | shape |
+|----------------|----------------------------------------------------------|-------|
+| `t`            | time, s                                                  | (N+1,)   |
+| `q`, `dq`      | true joint positions and velocities of the plant         | (N+1, n) |
+| `q_d`, `dq_d`  | reference position and velocity                          | (N+1, n) |
+| `tau`          | commanded torque, held over [t_k, t_k+1)                 | (N+1, n) |
+| `tau_d`        | true lumped disturbance, as the controller's model sees it | (N+1, n) |
+| `tau_hat`      | the observer's estimate τ̂_d (zeros without an observer)  | (N+1, n) |
+| `lyapunov`     | V of Theorem 1's proof (NaN unless the paper's observer) | (N+1,)   |
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ndob._validate import FloatArray
+
+SERIES = ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """The labelled time series of one closed-loop run (see module docs)."""
+
+    t: FloatArray
+    q: FloatArray
+    dq: FloatArray
+    q_d: FloatArray
+    dq_d: FloatArray
+    tau: FloatArray
+    tau_d: FloatArray
+    tau_hat: FloatArray
+    lyapunov: FloatArray
+    joint_names: tuple[str, ...]
+    joint_kinds: tuple[str, ...]
+    metadata: dict[str, Any] = field(default_factory=dict)
+    diverged: bool = False
+    error: str | None = None
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def position_error(self) -> FloatArray:
+        """Δq = q_d − q."""
+        return self.q_d - self.q
+
+    @property
+    def estimation_error(self) -> FloatArray:
+        """Δτ_d = τ_d − τ̂_d."""
+        return self.tau_d - self.tau_hat
+
+    def truncated(self, count: int) -> SimulationResult:
+        """The first `count` samples (used to keep the partial result of a diverged run)."""
+        arrays = {name: getattr(self, name)[:count] for name in ("t", *SERIES, "lyapunov")}
+        return replace(self, **arrays)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """Wide table indexed by t, columns like `q[q1]`, `tau_hat[q3]`, `lyapunov`."""
+        columns: dict[str, FloatArray] = {}
+        for name in SERIES:
+            data = getattr(self, name)
+            for j, joint in enumerate(self.joint_names):
+                columns[f"{name}[{joint}]"] = data[:, j]
+        columns["lyapunov"] = self.lyapunov
+        frame = pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
+        return frame
+
+    def save(self, directory: str | Path, stem: str = "timeseries") -> tuple[Path, Path]:
+        """Write `<stem>.csv` (the data frame) and `<stem>.json` (metadata). Returns both paths."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        csv_path, json_path = out / f"{stem}.csv", out / f"{stem}.json"
+        self.to_dataframe().to_csv(csv_path, float_format="%.10g")
+        meta = {
+            "joint_names": list(self.joint_names),
+            "joint_kinds": list(self.joint_kinds),
+            "diverged": self.diverged,
+            "error": self.error,
+            "metadata": self.metadata,
+        }
+        json_path.write_text(json.dumps(meta, indent=2, default=_jsonable))
+        return csv_path, json_path
+
+    @classmethod
+    def load(cls, directory: str | Path, stem: str = "timeseries") -> SimulationResult:
+        """Read back what `save` wrote."""
+        base = Path(directory)
+        meta = json.loads((base / f"{stem}.json").read_text())
+        frame = pd.read_csv(base / f"{stem}.csv", index_col="t")
+        names = tuple(meta["joint_names"])
+        arrays = {
+            name: frame[[f"{name}[{j}]" for j in names]].to_numpy() for name in SERIES
+        }
+        return cls(
+            t=frame.index.to_numpy(dtype=float),
+            lyapunov=frame["lyapunov"].to_numpy(dtype=float),
+            joint_names=names,
+            joint_kinds=tuple(meta["joint_kinds"]),
+            metadata=meta["metadata"],
+            diverged=meta["diverged"],
+            error=meta["error"],
+            **arrays,
+        )
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return str(value)
