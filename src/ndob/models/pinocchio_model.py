@@ -36,6 +36,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -309,6 +310,28 @@ def from_urdf(
     return PinocchioModel(_lock(model, locked_joints), tool_frame=tool_frame, name=name)
 
 
+def _mjcf_gravity(path: Path) -> FloatArray:
+    """`<option gravity>` of an MJCF file; MuJoCo's default is (0, 0, −9.81).
+
+    Pinocchio's MJCF parser ignores `<option>` and keeps its own default gravity, so the
+    value is read here (from the main file; `<include>`d files are not searched).
+    """
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as exc:
+        raise ModelError(f"MJCF {str(path)!r} is not valid XML: {exc}") from exc
+    for option in root.iter("option"):
+        if "gravity" in option.attrib:
+            try:
+                g = np.array([float(x) for x in option.attrib["gravity"].split()])
+            except ValueError:
+                g = np.zeros(0)
+            if g.shape != (3,):
+                raise ModelError(f"MJCF {str(path)!r}: <option gravity> must be three numbers")
+            return g
+    return np.array([0.0, 0.0, -9.81])
+
+
 def from_mjcf(
     path: str | Path,
     tool_frame: str | None = None,
@@ -319,11 +342,13 @@ def from_mjcf(
 
     Bodies become BODY frames and sites OP_FRAME frames, so a `<site>` makes a good tool
     frame. Joint `armature` enters M as in MuJoCo; `damping` and `frictionloss` are only
-    declared (see `declared_friction`). Contacts, actuators and tendons are ignored.
+    declared (see `declared_friction`). `<option gravity>` is honoured (Pinocchio's parser
+    alone would ignore it). Contacts, actuators and tendons are ignored.
     """
     p = _existing(path, "MJCF")
     try:
         model = pin.buildModelFromMJCF(str(p))
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"Pinocchio could not read the MJCF {str(p)!r}: {exc}") from exc
+    model.gravity = pin.Motion(np.concatenate([_mjcf_gravity(p), np.zeros(3)]))
     return PinocchioModel(_lock(model, locked_joints), tool_frame=tool_frame, name=name)

@@ -14,3 +14,7 @@ __all__ = [
     "rk4_step",
     "simulate",
 ]
+
+from ndob.simulation.continuous import simulate_continuous  # noqa: E402
+
+__all__ += ["simulate_continuous"]

@@ -1,0 +1,157 @@
+"""The `ndob` command line: a thin layer over the library.
+
+    ndob reproduce [--out DIR]                 the paper's SCARA study
+    ndob run SCENARIO.toml [--out DIR]         any scenario file
+    ndob check-gains --kp --kv --alpha --gamma [--joints N] [--json]
+    ndob models                                the bundled robots
+    ndob sweep SCENARIO.toml [--out DIR] ...   Monte Carlo and grid sweeps
+
+Bad input exits with status 2 and a one-line message, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ndob.errors import NdobError
+
+
+def _vector(text: str) -> float | list[float]:
+    try:
+        parts = [float(x) for x in text.replace(",", " ").split()]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a number or a comma-separated list, got {text!r}") from exc
+    if not parts:
+        raise argparse.ArgumentTypeError("expected a number")
+    return parts[0] if len(parts) == 1 else parts
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ndob.io.study import run_study
+    from ndob.scenario import bundled_scenario, load_scenario
+
+    scenario = load_scenario(bundled_scenario("paper_scara"))
+    metrics = run_study(scenario, args.out, quiet=args.quiet)
+    _summary(metrics, args.out)
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from ndob.io.study import run_study
+    from ndob.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = args.out or str(Path("out") / scenario["scenario"]["name"])
+    metrics = run_study(scenario, out, quiet=args.quiet)
+    _summary(metrics, out)
+    return 0
+
+
+def _summary(metrics: dict, out: str) -> None:
+    for name, m in metrics["cases"].items():
+        sse = ", ".join("–" if v is None else f"{v:.3g}" for v in m["steady_state_error"])
+        flag = "  DIVERGED" if m["diverged"] else ""
+        print(f"{name:>18}: steady-state error [{sse}]{flag}")
+    print(f"wrote {out}/report.md, metrics.json, figures and time series")
+
+
+def _cmd_check_gains(args: argparse.Namespace) -> int:
+    from ndob.controllers.theorem1 import check_theorem1
+
+    report = check_theorem1(args.kp, args.kv, args.alpha, args.gamma, n_joints=args.joints, warn=False)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+    else:
+        rows = [
+            ("K_p symmetric positive definite", report.kp_spd),
+            ("K_v symmetric positive definite", report.kv_spd),
+            (f"K_v > gamma I (min eig {report.min_eig_kv_minus_gamma:.4g})", report.kv_greater_than_gamma),
+            ("alpha > 0", report.alpha_positive),
+            ("gamma > 0", report.gamma_positive),
+            (f"K_p + gamma K_v - gamma^2 I > 0 (min eig {report.min_eig_lyapunov_matrix:.4g})", report.lyapunov_positive_definite),
+        ]
+        for text, ok in rows:
+            print(f"  [{'ok' if ok else 'FAIL'}] {text}")
+        print(report.summary())
+    return 0
+
+
+def _cmd_models(args: argparse.Namespace) -> int:
+    from ndob.models import available
+
+    for name, info in available().items():
+        print(f"{name:>18}  {info}")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ndob.sweep.cli import run_from_cli
+
+    return run_from_cli(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ndob",
+        description="Disturbance-observer-based trajectory tracking for robot manipulators "
+        "(Mohammadi, Marquez and Tavakoli), with simulation, comparisons and sweeps.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    rep = sub.add_parser("reproduce", help="run the paper's SCARA study and write figures and a report")
+    rep.add_argument("--out", default="out/paper", help="output directory (default: out/paper)")
+    rep.add_argument("--quiet", action="store_true", help="no progress messages")
+    rep.set_defaults(func=_cmd_reproduce)
+
+    run = sub.add_parser("run", help="run every case of a scenario file")
+    run.add_argument("scenario", help="scenario TOML file")
+    run.add_argument("--out", default=None, help="output directory (default: out/<scenario name>)")
+    run.add_argument("--quiet", action="store_true", help="no progress messages")
+    run.set_defaults(func=_cmd_run)
+
+    gains = sub.add_parser("check-gains", help="report which of Theorem 1's conditions hold")
+    gains.add_argument("--kp", type=_vector, required=True, help="K_p: a number (times I) or a diagonal, e.g. 16 or 16,16,20")
+    gains.add_argument("--kv", type=_vector, required=True, help="K_v: a number or a diagonal")
+    gains.add_argument("--alpha", type=float, required=True, help="observer gain alpha of L = alpha M^-1")
+    gains.add_argument("--gamma", type=float, required=True, help="coupling gain gamma")
+    gains.add_argument("--joints", type=int, default=None, help="number of joints when the gains are scalars")
+    gains.add_argument("--json", action="store_true", help="print the report as JSON")
+    gains.set_defaults(func=_cmd_check_gains)
+
+    mod = sub.add_parser("models", help="list the bundled robot models")
+    mod.set_defaults(func=_cmd_models)
+
+    sweep = sub.add_parser("sweep", help="Monte Carlo or grid sweep declared in a scenario's [sweep]")
+    sweep.add_argument("scenario", help="scenario TOML file with a [sweep] section")
+    sweep.add_argument("--out", default=None, help="output directory (default: out/<scenario name>_sweep)")
+    sweep.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    sweep.add_argument("--dask-local", type=int, default=None, metavar="N", help="start a local Dask cluster with N workers")
+    sweep.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    sweep.add_argument("--samples", type=int, default=None, help="override the number of Monte Carlo samples")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(func=_cmd_sweep)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except NdobError as exc:
+        print(f"ndob: error: {exc}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, PermissionError, IsADirectoryError) as exc:
+        print(f"ndob: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ndob: interrupted; results written so far are kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Outputs that read `SimulationResult`: figures, reports, metric files."""

@@ -1,0 +1,90 @@
+"""Figures in the style of the paper's Fig. 2 and Fig. 3, for any number of joints.
+
+- `joint_positions_figure`: one panel per joint with the reference and each case's q(t)
+  (the paper's Fig. 2: reference, without the observer, with it);
+- `disturbance_figure`: one panel per joint with the true τ_d(t) and the estimate τ̂_d(t)
+  (the paper's Fig. 3).
+
+Both use the Agg backend (no display needed) and are written as PNG and SVG.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ndob.models.base import JointKind, joint_units  # noqa: E402
+from ndob.results import SimulationResult  # noqa: E402
+
+STYLES = ("-", "--", "-.", ":")
+
+
+def _grid(n: int) -> tuple[int, int]:
+    cols = 1 if n == 1 else 2
+    return math.ceil(n / cols), cols
+
+
+def _units(result: SimulationResult, j: int) -> tuple[str, str]:
+    return joint_units(JointKind(result.joint_kinds[j]))
+
+
+def joint_positions_figure(results: Mapping[str, SimulationResult], labels: Mapping[str, str] | None = None) -> Figure:
+    """q_d and q of each case per joint (Fig. 2)."""
+    first = next(iter(results.values()))
+    rows, cols = _grid(first.n_joints)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 2.6 * rows), sharex=True, squeeze=False)
+    for j in range(first.n_joints):
+        ax = axes[j // cols][j % cols]
+        ax.plot(first.t, first.q_d[:, j], color="black", lw=1.0, label="reference")
+        for i, (name, res) in enumerate(results.items()):
+            ax.plot(res.t, res.q[:, j], ls=STYLES[i % len(STYLES)], lw=1.2, label=(labels or {}).get(name, name))
+        unit = _units(first, j)[0]
+        ax.set_ylabel(f"{first.joint_names[j]} [{unit}]")
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    for k in range(first.n_joints, rows * cols):
+        axes[k // cols][k % cols].set_visible(False)
+    axes[0][0].legend(fontsize=8, loc="best")
+    fig.suptitle("Joint positions")
+    fig.tight_layout()
+    return fig
+
+
+def disturbance_figure(result: SimulationResult, title: str = "Disturbance tracking") -> Figure:
+    """True τ_d and estimated τ̂_d per joint (Fig. 3)."""
+    rows, cols = _grid(result.n_joints)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 2.6 * rows), sharex=True, squeeze=False)
+    for j in range(result.n_joints):
+        ax = axes[j // cols][j % cols]
+        ax.plot(result.t, result.tau_d[:, j], color="black", lw=1.0, label="true $\\tau_d$")
+        ax.plot(result.t, result.tau_hat[:, j], ls="--", lw=1.2, label="estimate $\\hat\\tau_d$")
+        unit = _units(result, j)[1]
+        ax.set_ylabel(f"{result.joint_names[j]} [{unit}]")
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    for k in range(result.n_joints, rows * cols):
+        axes[k // cols][k % cols].set_visible(False)
+    axes[0][0].legend(fontsize=8, loc="best")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Figure, directory: str | Path, stem: str) -> list[Path]:
+    """Write `<stem>.png` and `<stem>.svg`, close the figure, return the paths."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{stem}.png", out / f"{stem}.svg"]
+    fig.savefig(paths[0], dpi=130)
+    fig.savefig(paths[1])
+    plt.close(fig)
+    return paths

@@ -1,0 +1,188 @@
+"""`report.md`: what a reader needs to cite the run — figures, numbers, Theorem 1, erratum."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ndob.analysis.erratum import one_joint_spectral_abscissa
+from ndob.results import SimulationResult
+
+
+def _fmt(x: float | None) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "–"
+    return f"{x:.3g}"
+
+
+def _table(metrics: dict[str, Any], joints: tuple[str, ...], key: str, labels: dict[str, str]) -> list[str]:
+    lines = ["| case | " + " | ".join(joints) + " |", "|---|" + "---|" * len(joints)]
+    for name, m in metrics["cases"].items():
+        if key not in m:
+            continue
+        flag = " (diverged)" if m["diverged"] else ""
+        lines.append(f"| {labels.get(name, name)}{flag} | " + " | ".join(_fmt(v) for v in m[key]) + " |")
+    return lines
+
+
+def _ratio_lines(metrics: dict[str, Any], joints: tuple[str, ...]) -> list[str]:
+    cases = metrics["cases"]
+    if "ctc" not in cases or "dob" not in cases:
+        return []
+    a, b = cases["ctc"]["steady_state_error"], cases["dob"]["steady_state_error"]
+    per = [x / y if (x is not None and y) else float("nan") for x, y in zip(a, b, strict=True)]
+    sum_ratio = np.nansum(np.asarray(a, float)) / np.nansum(np.asarray(b, float))
+    return [
+        "",
+        "Steady-state error without / with the observer, per joint: "
+        + ", ".join(f"{j} {_fmt(r)}×" for j, r in zip(joints, per, strict=True))
+        + f"; summed over the joints: {_fmt(float(sum_ratio))}×.",
+    ]
+
+
+def _theorem1(metrics: dict[str, Any]) -> list[str]:
+    lines = ["## Theorem 1 for the gains used", ""]
+    if not metrics["theorem1"]:
+        return [*lines, "No case uses the paper's observer.", ""]
+    for name, rep in metrics["theorem1"].items():
+        lines.append(f"- `{name}`: K_p = {rep['kp']}, K_v = {rep['kv']}, α = {rep['alpha']}, γ = {rep['gamma']}.")
+        checks = [
+            ("K_p symmetric positive definite", rep["kp_spd"]),
+            ("K_v symmetric positive definite", rep["kv_spd"]),
+            (f"K_v > γI (λ_min(K_v − γI) = {_fmt(rep['min_eig_kv_minus_gamma'])})", rep["kv_greater_than_gamma"]),
+            ("α > 0", rep["alpha_positive"]),
+            (f"K_p + γK_v − γ²I > 0, so V is positive definite (λ_min = {_fmt(rep['min_eig_lyapunov_matrix'])})", rep["lyapunov_positive_definite"]),
+        ]
+        lines += [f"  - {'holds' if ok else '**fails**'}: {text}" for text, ok in checks]
+    lines += [
+        "",
+        "The conditions are sufficient, not necessary: ndob warns but does not refuse gains "
+        "that fail them (NOTES.md §2). The tracking results above show whether the loop "
+        "converged anyway.",
+        "",
+    ]
+    return lines
+
+
+def _erratum(scenario: dict[str, Any], metrics: dict[str, Any], joints: tuple[str, ...]) -> list[str]:
+    cases = scenario["cases"]
+    printed = [k for k, c in cases.items() if c["observer"] == "paper" and c["coupling_sign"] == "printed"]
+    corrected = [k for k, c in cases.items() if c["observer"] == "paper" and c["coupling_sign"] == "corrected"]
+    if not printed or not corrected:
+        return []
+    p, c = printed[0], corrected[0]
+    mp, mc = metrics["cases"][p], metrics["cases"][c]
+    lines = [
+        "## The sign erratum of eqs. (10)–(11)",
+        "",
+        "From (1) and (9), with Δq = q_d − q and Δτ_d = τ_d − τ̂_d, the closed loop is "
+        "Δq̈ + K_vΔq̇ + K_pΔq = −M⁻¹(q)Δτ_d; the paper prints +M⁻¹Δτ_d in (10). With the "
+        "correct sign, the cross terms of V̇ in the proof of Theorem 1 cancel only if the "
+        "coupling term enters the observer (11) with a minus sign, "
+        "ż = −Lz + L(Cq̇ + G − τ − p) − M⁻¹(q)(Δq̇ + γΔq); then V̇ is exactly (15). With the "
+        "sign as printed the cross terms add up instead (−2sᵀM⁻¹Δτ_d, s = Δq̇ + γΔq) and the "
+        "loop can be unstable. ndob uses the corrected sign by default; "
+        "`coupling_sign = \"printed\"` reproduces the paper's equation.",
+        "",
+        "Evidence from this run:",
+        "",
+    ]
+    if mp["diverged"]:
+        lines.append(f"- `{p}` (printed sign) **diverged**: {mp['error']}.")
+    else:
+        ratios = [
+            (a / b if (a is not None and b) else float("nan"))
+            for a, b in zip(mp["steady_state_error"], mc["steady_state_error"], strict=True)
+        ]
+        worst = int(np.nanargmax(ratios))
+        lines.append(
+            f"- `{p}` (printed sign) did not diverge within the run, but its steady-state error "
+            f"is worse than `{c}` (corrected) by "
+            + ", ".join(f"{j} {_fmt(r)}×" for j, r in zip(joints, ratios, strict=True))
+            + f"; worst on {joints[worst]} ({_fmt(ratios[worst])}×)."
+        )
+    case = cases[p]
+    kp, kv = scenario["controller"]["kp"], scenario["controller"]["kv"]
+    if isinstance(kp, int | float) and isinstance(kv, int | float):
+        sa_p = one_joint_spectral_abscissa(0.06, float(kp), float(kv), case["alpha"], case["gamma"], True)
+        sa_c = one_joint_spectral_abscissa(0.06, float(kp), float(kv), case["alpha"], case["gamma"], False)
+        lines.append(
+            f"- One joint of inertia 0.06 kg·m² (the size of p5) with these gains: the largest "
+            f"real part of the closed-loop eigenvalues is {sa_p:+.3f} s⁻¹ with the printed sign "
+            f"and {sa_c:+.3f} s⁻¹ with the corrected one."
+        )
+    lines.append("")
+    return lines
+
+
+def write_report(
+    path: Path,
+    scenario: dict[str, Any],
+    metrics: dict[str, Any],
+    results: dict[str, SimulationResult],
+    labels: dict[str, str],
+) -> None:
+    """Write the Markdown report of a study."""
+    first = next(iter(results.values()))
+    joints = first.joint_names
+    sim = scenario["simulation"]
+    units = ", ".join(f"{j} [{'rad' if k == 'revolute' else 'm'}]" for j, k in zip(joints, first.joint_kinds, strict=True))
+    lines = [
+        f"# {scenario['scenario']['name']}",
+        "",
+        scenario["scenario"]["description"],
+        "",
+        f"Scenario file: `{Path(scenario['source']).name}`. Simulated {sim['duration']} s; control "
+        f"period {sim['control_period']} s with zero-order hold; plant integrated by "
+        f"{sim['integrator']} at {sim['plant_step']} s (mode {sim['mode']}); path(s): "
+        + ", ".join(sorted({str(m.get("path")) for m in metrics["cases"].values()}))
+        + ".",
+        "",
+        "Versions: " + ", ".join(f"{k} {v}" for k, v in metrics["versions"].items()) + ".",
+        "",
+        "## Figures",
+        "",
+        "![Joint positions](fig2_joint_positions.png)",
+        "",
+    ]
+    if (path.parent / "fig3_disturbances.png").exists():
+        lines += ["![Disturbance tracking](fig3_disturbances.png)", ""]
+    lines += [
+        "## Metrics",
+        "",
+        f"Units: {units}. Steady-state error is the mean |Δq| over the last quarter of each "
+        "constant stretch of the reference.",
+        "",
+        "### Steady-state error",
+        "",
+        *_table(metrics, joints, "steady_state_error", labels),
+        *_ratio_lines(metrics, joints),
+        "",
+        "### RMS tracking error",
+        "",
+        *_table(metrics, joints, "rms_error", labels),
+        "",
+        "### Maximum tracking error",
+        "",
+        *_table(metrics, joints, "max_error", labels),
+        "",
+        "### RMS disturbance-estimation error (N·m or N)",
+        "",
+        *_table(metrics, joints, "disturbance_rms_error", labels),
+        "",
+        "### Control effort, RMS torque (N·m or N)",
+        "",
+        *_table(metrics, joints, "control_effort", labels),
+        "",
+        *_theorem1(metrics),
+        *_erratum(scenario, metrics, joints),
+        "## Files",
+        "",
+        "`metrics.json` (all numbers above), `timeseries/<case>.csv` with `.json` metadata, "
+        "and the figures as PNG and SVG.",
+        "",
+    ]
+    path.write_text("\n".join(lines))

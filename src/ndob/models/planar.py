@@ -1,0 +1,181 @@
+"""Planar n-link revolute arm in closed form.
+
+The arm moves in the x–y plane of its base frame; every joint rotates about +z. Link i has
+length lᵢ, mass mᵢ, its centre of mass a distance cᵢ along the link from joint i, and
+rotational inertia Iᵢ about the z axis through that centre of mass.
+
+- `gravity_in_plane=True`: a **vertical** plane, y up, gravity −g ŷ;
+- `gravity_in_plane=False`: a **horizontal** plane, gravity along −z does no work, G = 0.
+
+With absolute link angles θ = T q (θᵢ = q₁ + … + qᵢ, T lower-triangular ones) and
+rᵢₐ = lₐ for a < i, rᵢᵢ = cᵢ (zero for a > i), the centre of mass of link i is
+Σₐ rᵢₐ (cos θₐ, sin θₐ). Then with the constant matrices
+
+    W_ab = Σᵢ mᵢ rᵢₐ rᵢb,        μ_a = Σᵢ mᵢ rᵢₐ,
+
+the kinetic energy is ½ θ̇ᵀ D(θ) θ̇ with D = W ∘ cos Δθ + diag(I), (Δθ)_ab = θₐ − θ_b
+(W is positive semi-definite and so is cos Δθ, hence D is positive definite when I > 0). In
+joint coordinates:
+
+    M(q)    = Tᵀ (W ∘ cos Δθ) T + Tᵀ diag(I) T
+    C(q,q̇)  = Tᵀ (W ∘ sin Δθ) diag(T q̇) T        (Christoffel form: Ṁ − 2C skew)
+    G(q)    = g Tᵀ (μ ∘ cos θ)                     (zero in a horizontal plane)
+
+The Christoffel symbols of D in θ give C_ab = W_ab sin(θₐ − θ_b) θ̇_b
+and a linear change of coordinates carries them over as Tᵀ C T. The tool is the tip of the
+last link, at Σₐ lₐ (cos θₐ, sin θₐ), with yaw θₙ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ndob.errors import ModelError
+from ndob.models.base import FloatArray, JointKind
+
+
+def _positive_tuple(values: object, n: int | None, what: str, strict: bool) -> tuple[float, ...]:
+    try:
+        arr = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"PlanarArm {what} must be numbers, got {values!r}") from exc
+    if arr.ndim != 1 or (n is not None and arr.shape[0] != n) or arr.shape[0] == 0:
+        raise ModelError(f"PlanarArm {what} must have one entry per link ({n}), got {values!r}")
+    bad = ~np.isfinite(arr) | ((arr <= 0) if strict else np.zeros(arr.shape, dtype=bool))
+    if np.any(bad):
+        raise ModelError(f"PlanarArm {what} must be finite{' and positive' if strict else ''}")
+    return tuple(float(x) for x in arr)
+
+
+@dataclass(frozen=True)
+class PlanarArm:
+    """Closed-form planar revolute arm (module docs give the equations and conventions)."""
+
+    lengths: tuple[float, ...]
+    masses: tuple[float, ...]
+    com_distances: tuple[float, ...]
+    inertias: tuple[float, ...]
+    gravity_in_plane: bool = True
+    g: float = 9.81
+    name: str = "planar"
+    _t: FloatArray = field(init=False, repr=False, compare=False)
+    _w: FloatArray = field(init=False, repr=False, compare=False)
+    _mu: FloatArray = field(init=False, repr=False, compare=False)
+    _l: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        lengths = _positive_tuple(self.lengths, None, "lengths", strict=True)
+        n = len(lengths)
+        masses = _positive_tuple(self.masses, n, "masses", strict=True)
+        coms = _positive_tuple(self.com_distances, n, "com_distances", strict=False)
+        inertias = _positive_tuple(self.inertias, n, "inertias", strict=True)
+        if not np.isfinite(self.g) or self.g < 0:
+            raise ModelError(f"PlanarArm g must be a finite non-negative number, got {self.g}")
+        for name, value in (
+            ("lengths", lengths),
+            ("masses", masses),
+            ("com_distances", coms),
+            ("inertias", inertias),
+        ):
+            object.__setattr__(self, name, value)
+        lever = np.tril(np.tile(np.array(lengths), (n, 1)), -1) + np.diag(coms)
+        m = np.array(masses)
+        object.__setattr__(self, "_t", np.tril(np.ones((n, n))))
+        object.__setattr__(self, "_w", lever.T @ (m[:, None] * lever))
+        object.__setattr__(self, "_mu", lever.T @ m)
+        object.__setattr__(self, "_l", np.array(lengths))
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.lengths)
+
+    @property
+    def joint_kinds(self) -> tuple[JointKind, ...]:
+        return (JointKind.REVOLUTE,) * self.n_joints
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(f"q{i + 1}" for i in range(self.n_joints))
+
+    def _theta(self, q: FloatArray) -> FloatArray:
+        return np.cumsum(q)
+
+    def mass_matrix(self, q: FloatArray) -> FloatArray:
+        """M(q) = Tᵀ (W ∘ cos Δθ + diag I) T — the diag term in θ is Σ Iᵢ θ̇ᵢ²."""
+        th = self._theta(q)
+        d = self._w * np.cos(th[:, None] - th[None, :]) + np.diag(self.inertias)
+        return self._t.T @ d @ self._t
+
+    def coriolis_matrix(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """C(q, q̇) = Tᵀ (W ∘ sin Δθ) diag(θ̇) T (Christoffel form)."""
+        th = self._theta(q)
+        c_theta = self._w * np.sin(th[:, None] - th[None, :]) * np.cumsum(dq)[None, :]
+        return self._t.T @ c_theta @ self._t
+
+    def gravity(self, q: FloatArray) -> FloatArray:
+        """G(q) = g Tᵀ (μ ∘ cos θ) in a vertical plane, 0 in a horizontal one."""
+        if not self.gravity_in_plane:
+            return np.zeros(self.n_joints)
+        return self.g * (self._t.T @ (self._mu * np.cos(self._theta(q))))
+
+    def bias_forces(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """C(q, q̇) q̇ + G(q)."""
+        return self.coriolis_matrix(q, dq) @ dq + self.gravity(q)
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """6×n Jacobian of the tip: ∂p/∂qₖ = Σ_{a≥k} lₐ (−sin θₐ, cos θₐ), ω_z row of ones."""
+        th = self._theta(q)
+        jac = np.zeros((6, self.n_joints))
+        jac[0] = -(self._l * np.sin(th)) @ self._t
+        jac[1] = (self._l * np.cos(th)) @ self._t
+        jac[5] = 1.0
+        return jac
+
+    def tool_pose(self, q: FloatArray) -> FloatArray:
+        """Tip of the last link, rotated by θₙ about z."""
+        th = self._theta(q)
+        pose = np.eye(4)
+        c, s = np.cos(th[-1]), np.sin(th[-1])
+        pose[:2, :2] = ((c, -s), (s, c))
+        pose[0, 3] = float(self._l @ np.cos(th))
+        pose[1, 3] = float(self._l @ np.sin(th))
+        return pose
+
+
+def uniform_rods(
+    n: int,
+    length: float,
+    mass: float,
+    gravity_in_plane: bool = True,
+    g: float = 9.81,
+    name: str | None = None,
+) -> PlanarArm:
+    """n identical uniform slender rods: cᵢ = l/2, Iᵢ = m l²/12 about the centre."""
+    if not isinstance(n, int | np.integer) or isinstance(n, bool) or n < 1:
+        raise ModelError(f"a planar arm needs a positive integer number of links, got {n!r}")
+    n = int(n)
+    return PlanarArm(
+        lengths=(length,) * n,
+        masses=(mass,) * n,
+        com_distances=(0.5 * length,) * n,
+        inertias=(mass * length**2 / 12.0,) * n,
+        gravity_in_plane=gravity_in_plane,
+        g=g,
+        name=name or f"planar{n}r",
+    )
+
+
+def planar2r(gravity_in_plane: bool = True) -> PlanarArm:
+    """Two uniform rods of 1 m and 1 kg in a vertical plane (g = 9.81 m/s²).
+
+    cᵢ = 0.5 m, Iᵢ = 1/12 kg·m²: the planar elbow manipulator of Spong, Hutchinson and
+    Vidyasagar, *Robot Modeling and Control* (2006), ch. 7, with round numbers.
+    """
+    return uniform_rods(2, 1.0, 1.0, gravity_in_plane=gravity_in_plane, name="planar2r")
+
+
+def planar_nr(n: int = 3, gravity_in_plane: bool = True) -> PlanarArm:
+    """n uniform rods of 0.5 m and 1 kg each in a vertical plane (3 links by default)."""
+    return uniform_rods(n, 0.5, 1.0, gravity_in_plane=gravity_in_plane, name=f"planar{n}r")
