@@ -161,12 +161,16 @@ def rtb():
 
 def test_puma560_matches_the_robotics_toolbox(rtb):
     """ndob's DH PUMA 560 vs `rtb.models.DH.Puma560()` with Jm = 0 (see `_rigid_copy`)."""
-    _compare_with_toolbox(load("puma560"), _rigid_copy(rtb.models.DH.Puma560()), np.random.default_rng(1))
+    _compare_with_toolbox(
+        load("puma560"), _rigid_copy(rtb.models.DH.Puma560()), np.random.default_rng(1)
+    )
 
 
 def test_puma560_with_motor_inertia_matches_the_unmodified_toolbox(rtb):
     """With armature G² Jm, ndob's M equals the toolbox's `inertia(q)` including rotors."""
-    _compare_with_toolbox(puma560(motor_inertia=True), rtb.models.DH.Puma560(), np.random.default_rng(2))
+    _compare_with_toolbox(
+        puma560(motor_inertia=True), rtb.models.DH.Puma560(), np.random.default_rng(2)
+    )
 
 
 def test_stanford_matches_the_robotics_toolbox(rtb):

@@ -73,7 +73,8 @@ def _inertia(value: Any) -> tuple[tuple[float, float, float], ...]:
         raise ModelError(f"field 'inertia' must be a finite symmetric matrix, got {arr.tolist()}")
     if np.linalg.eigvalsh(arr).min() < -1e-12:
         raise ModelError(f"field 'inertia' must be positive semi-definite, got {arr.tolist()}")
-    return tuple(tuple(float(x) for x in r) for r in arr)  # type: ignore[return-value]
+    r0, r1, r2 = ((float(a), float(b), float(c)) for a, b, c in arr)
+    return (r0, r1, r2)
 
 
 @dataclass(frozen=True)
@@ -216,7 +217,9 @@ def from_dh(
         )
         parent, pending = jid, after
     model.addFrame(
-        pin.Frame("tool", parent, parent_frame, after * _transform(tool, "tool"), pin.FrameType.OP_FRAME)
+        pin.Frame(
+            "tool", parent, parent_frame, after * _transform(tool, "tool"), pin.FrameType.OP_FRAME
+        )
     )
     model.damping = np.array([r.viscous for r in table])
     model.friction = np.array([r.coulomb for r in table])

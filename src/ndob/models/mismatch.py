@@ -51,7 +51,9 @@ def _factors(values: ArrayLike, n: int, what: str) -> FloatArray:
 
 
 @singledispatch
-def with_payload(model: Manipulator, mass: float, offset: ArrayLike = (0.0, 0.0, 0.0)) -> Manipulator:
+def with_payload(
+    model: Manipulator, mass: float, offset: ArrayLike = (0.0, 0.0, 0.0)
+) -> Manipulator:
     """A new model carrying a point mass at the tool point + `offset` (module docs)."""
     raise ModelError(
         f"with_payload cannot modify a {type(model).__name__}; it supports Scara, PlanarArm "
@@ -177,7 +179,9 @@ def _pinocchio_payload(
     frame = pm.frames[pm.getFrameId(model.tool_frame)]
     jid = frame.parentJoint
     if jid == 0:
-        raise ModelError(f"tool frame {model.tool_frame!r} is fixed to the base; nothing carries it")
+        raise ModelError(
+            f"tool frame {model.tool_frame!r} is fixed to the base; nothing carries it"
+        )
     point = pin.Inertia(m, frame.placement.act(off), np.zeros((3, 3)))
     pm.inertias[jid] = pm.inertias[jid] + point
     return PinocchioModel(pm, tool_frame=model.tool_frame, name=f"{model.name}+payload")

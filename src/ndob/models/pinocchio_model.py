@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 from xml.etree import ElementTree
@@ -123,50 +123,83 @@ def _frame_list(model: pin.Model, limit: int = 25) -> str:
     return shown + more
 
 
-@dataclass(frozen=True, eq=False)
 class PinocchioModel:
     """A manipulator given by a `pinocchio.Model` (see the module docs for the algorithms).
 
     `PinocchioModel(pin_model, tool_frame=None, name=None)` copies `pin_model`, so later
     changes to the caller's model do not leak in. `tool_frame` names the frame whose origin
     and orientation `jacobian` and `tool_pose` describe; the default is the model's last
-    frame. `pin_model` and `pin_data` are exposed for running other Pinocchio algorithms;
-    do not modify them (build a new model with `with_payload` or `scaled` instead).
+    frame. Instances are frozen. `pin_model` and `pin_data` are exposed for running other
+    Pinocchio algorithms; do not modify them (build a new model with `with_payload` or
+    `scaled` instead).
     """
 
-    pin_model: pin.Model = field(repr=False)
-    tool_frame: str | None = None
-    name: str | None = None
-    pin_data: pin.Data = field(init=False, repr=False)
-    _tool_id: int = field(init=False, repr=False)
-    _kinds: tuple[JointKind, ...] = field(init=False, repr=False)
-    _unbounded: bool = field(init=False, repr=False)
+    __slots__ = ("_data", "_kinds", "_model", "_name", "_tool", "_tool_id", "_unbounded")
+    _model: pin.Model
+    _data: pin.Data
+    _tool: str
+    _tool_id: int
+    _name: str
+    _kinds: tuple[JointKind, ...]
+    _unbounded: bool
 
-    def __post_init__(self) -> None:
-        if not isinstance(self.pin_model, pin.Model):
-            raise ModelError(f"PinocchioModel needs a pinocchio.Model, got {type(self.pin_model)}")
-        model = copy.deepcopy(self.pin_model)
+    def __init__(
+        self, pin_model: pin.Model, tool_frame: str | None = None, name: str | None = None
+    ) -> None:
+        if not isinstance(pin_model, pin.Model):
+            raise ModelError(f"PinocchioModel needs a pinocchio.Model, got {type(pin_model)}")
+        model = copy.deepcopy(pin_model)
         kinds, unbounded = _joint_kinds(model)
-        tool = self.tool_frame if self.tool_frame is not None else model.frames[-1].name
+        tool = tool_frame if tool_frame is not None else model.frames[-1].name
         if not model.existFrame(tool):
             raise ModelError(
                 f"tool frame {tool!r} does not exist in robot {model.name!r}; "
                 f"available frames: {_frame_list(model)}"
             )
-        object.__setattr__(self, "pin_model", model)
-        object.__setattr__(self, "tool_frame", tool)
-        object.__setattr__(self, "name", self.name or model.name or "pinocchio")
-        object.__setattr__(self, "pin_data", model.createData())
-        object.__setattr__(self, "_tool_id", int(model.getFrameId(tool)))
-        object.__setattr__(self, "_kinds", kinds)
-        object.__setattr__(self, "_unbounded", unbounded)
+        for slot, value in (
+            ("_model", model),
+            ("_data", model.createData()),
+            ("_tool", tool),
+            ("_tool_id", int(model.getFrameId(tool))),
+            ("_name", name or model.name or "pinocchio"),
+            ("_kinds", kinds),
+            ("_unbounded", unbounded),
+        ):
+            object.__setattr__(self, slot, value)
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError(
+            f"PinocchioModel is frozen; cannot set {key!r}. A changed robot is a new model "
+            "(see ndob.models.with_payload and scaled)."
+        )
+
+    def __delattr__(self, key: str) -> None:
+        raise AttributeError(f"PinocchioModel is frozen; cannot delete {key!r}")
 
     def __reduce__(self) -> tuple[Any, ...]:
         # Rebuild rather than pickle the Data workspace: each copy gets its own.
-        return (PinocchioModel, (self.pin_model, self.tool_frame, self.name))
+        return (PinocchioModel, (self._model, self._tool, self._name))
 
     def __repr__(self) -> str:
-        return f"PinocchioModel(name={self.name!r}, n_joints={self.n_joints}, tool={self.tool_frame!r})"
+        return f"PinocchioModel(name={self._name!r}, n_joints={self.n_joints}, tool={self._tool!r})"
+
+    @property
+    def pin_model(self) -> pin.Model:
+        """The wrapped `pinocchio.Model` (read it, do not modify it)."""
+        return self._model
+
+    @property
+    def pin_data(self) -> pin.Data:
+        """The reused `pinocchio.Data` workspace (its contents change on every call)."""
+        return self._data
+
+    @property
+    def tool_frame(self) -> str:
+        return self._tool
+
+    @property
+    def name(self) -> str:
+        return self._name
 
     @property
     def n_joints(self) -> int:

@@ -49,13 +49,20 @@ class _Entry:
     takes_n: bool = False
 
 
-def _entry(name: str, description: str, source: str, parameters: str, build, takes_n=False):
+def _entry(
+    name: str,
+    description: str,
+    source: str,
+    parameters: str,
+    build: Callable[[int | None], Manipulator],
+    takes_n: bool = False,
+) -> tuple[str, _Entry]:
     return name, _Entry(RobotInfo(name, description, source, parameters), build, takes_n)
 
 
 _ROBOTS = MappingProxyType(
     dict(
-        (
+        [
             _entry(
                 "scara",
                 "4-DOF SCARA (RRPR) of the paper in closed form, eqs. (16)-(17)",
@@ -80,8 +87,7 @@ _ROBOTS = MappingProxyType(
             _entry(
                 "puma560",
                 "Unimation PUMA 560 (6R), standard DH, rigid links (no rotor inertia)",
-                "Corke & Armstrong-Hélouvry, ICRA 1994, as in roboticstoolbox "
-                "models/DH/Puma560.py",
+                "Corke & Armstrong-Hélouvry, ICRA 1994, as in roboticstoolbox models/DH/Puma560.py",
                 "g = 9.81 along -z; robots.puma560(motor_inertia=True) adds G²Jm",
                 lambda n: robots.puma560(),
             ),
@@ -121,7 +127,7 @@ _ROBOTS = MappingProxyType(
                 lambda n: planar_nr(3 if n is None else n),
                 True,
             ),
-        )
+        ]
     )
 )
 

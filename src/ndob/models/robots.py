@@ -166,7 +166,9 @@ def data_file(name: str) -> Path:
     """Path of a file shipped in `ndob/models/data/`."""
     path = Path(str(resources.files("ndob.models").joinpath("data", name)))
     if not path.is_file():
-        raise ModelError(f"bundled data file {name!r} is missing from {path.parent}; reinstall ndob")
+        raise ModelError(
+            f"bundled data file {name!r} is missing from {path.parent}; reinstall ndob"
+        )
     return path
 
 
