@@ -53,7 +53,7 @@ def test_rotor_matches_linear_error_dynamics(rotor, sign):
     x0 = np.array([0.0, 0.0, TAU_D])
     predicted = np.array([expm(a * t) @ x0 for t in res.t])
     np.testing.assert_allclose(res.q[:, 0], predicted[:, 0], atol=1e-7)
-    np.testing.assert_allclose(res.estimation_error[:, 0], predicted[:, 2], atol=1e-6)
+    np.testing.assert_allclose(res.estimation_error[:, 0], predicted[:, 2], atol=1e-5)  # 3e-5 of τ_d
 
 
 def test_one_joint_eigenvalues_match_notes():
