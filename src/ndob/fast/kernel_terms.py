@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ndob.fast.kernel_models import (
@@ -109,7 +110,7 @@ def reference(ints, floats, blk, t, pos, vel, acc):  # type: ignore[no-untyped-d
     if kind == REF_SQUARE:
         for j in range(n):
             period = floats[f + n + j]
-            phase = math.fmod(t, period)
+            phase = np.fmod(t, period)
             if phase != 0.0 and phase < 0.0:
                 phase += period
             first = phase < 0.5 * period - 1e-12 * period

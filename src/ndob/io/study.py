@@ -106,7 +106,13 @@ def run_study(scenario: dict[str, Any], out_dir: str | Path, quiet: bool = False
             print(f"      {name}: {state} ({time.perf_counter() - start:.2f} s, {result.metadata.get('path')} path)", file=sys.stderr, flush=True)
     labels = {k: c["label"] or k for k, c in scenario["cases"].items()}
     figures = {}
-    plotted = {k: r for k, r in results.items() if not r.diverged} or results
+    # Fig. 2 compares the reference with and without the observer, as in the paper; the
+    # printed-sign case has its own evidence in the report and would swamp the axes.
+    plotted = {
+        k: r
+        for k, r in results.items()
+        if not r.diverged and scenario["cases"][k].get("coupling_sign") != "printed"
+    } or results
     figures["fig2"] = save_figure(joint_positions_figure(plotted, labels), out, "fig2_joint_positions")
     observed = [k for k in results if scenario["cases"][k]["observer"] != "none" and not results[k].diverged]
     if observed:

@@ -92,17 +92,13 @@ class DeclaredFriction:
         )
 
 
-def _joint_kinds(model: pin.Model) -> tuple[tuple[JointKind, ...], bool]:
-    """Kinds of the model's joints and whether any is an unbounded (nq = 2) revolute."""
+def _joint_kinds(model: pin.Model) -> tuple[JointKind, ...]:
+    """Kinds of the model's joints; anything but a 1-DOF revolute or prismatic is an error."""
     kinds: list[JointKind] = []
-    unbounded = False
     for jid in range(1, model.njoints):
         short = model.joints[jid].shortname()
-        if short in _REVOLUTE:
+        if short in _REVOLUTE or short in _REVOLUTE_UNBOUNDED:
             kinds.append(JointKind.REVOLUTE)
-        elif short in _REVOLUTE_UNBOUNDED:
-            kinds.append(JointKind.REVOLUTE)
-            unbounded = True
         elif short in _PRISMATIC:
             kinds.append(JointKind.PRISMATIC)
         else:
@@ -113,7 +109,7 @@ def _joint_kinds(model: pin.Model) -> tuple[tuple[JointKind, ...], bool]:
             )
     if not kinds:
         raise ModelError(f"robot {model.name!r} has no joints; nothing to control")
-    return tuple(kinds), unbounded
+    return tuple(kinds)
 
 
 def _frame_list(model: pin.Model, limit: int = 25) -> str:
@@ -134,14 +130,22 @@ class PinocchioModel:
     `scaled` instead).
     """
 
-    __slots__ = ("_data", "_kinds", "_model", "_name", "_tool", "_tool_id", "_unbounded")
+    __slots__ = (
+        "_data",
+        "_kinds",
+        "_lower",
+        "_model",
+        "_name",
+        "_tool",
+        "_tool_id",
+    )
     _model: pin.Model
     _data: pin.Data
     _tool: str
     _tool_id: int
     _name: str
     _kinds: tuple[JointKind, ...]
-    _unbounded: bool
+    _lower: tuple[np.ndarray, np.ndarray]
 
     def __init__(
         self, pin_model: pin.Model, tool_frame: str | None = None, name: str | None = None
@@ -149,7 +153,7 @@ class PinocchioModel:
         if not isinstance(pin_model, pin.Model):
             raise ModelError(f"PinocchioModel needs a pinocchio.Model, got {type(pin_model)}")
         model = copy.deepcopy(pin_model)
-        kinds, unbounded = _joint_kinds(model)
+        kinds = _joint_kinds(model)
         tool = tool_frame if tool_frame is not None else model.frames[-1].name
         if not model.existFrame(tool):
             raise ModelError(
@@ -163,7 +167,7 @@ class PinocchioModel:
             ("_tool_id", int(model.getFrameId(tool))),
             ("_name", name or model.name or "pinocchio"),
             ("_kinds", kinds),
-            ("_unbounded", unbounded),
+            ("_lower", np.tril_indices(model.nv, -1)),
         ):
             object.__setattr__(self, slot, value)
 
@@ -228,7 +232,7 @@ class PinocchioModel:
             raise ShapeError(
                 f"q for {self.name!r} must have shape ({self.n_joints},), got {q.shape}"
             )
-        if not self._unbounded:
+        if self.pin_model.nq == self.pin_model.nv:  # no unbounded (cos, sin) joints
             return q
         model = self.pin_model
         out = np.empty(model.nq)
@@ -251,8 +255,9 @@ class PinocchioModel:
 
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """M(q) by the composite rigid-body algorithm (Pinocchio fills the upper triangle)."""
-        upper = pin.crba(self.pin_model, self.pin_data, self.configuration(q))
-        return np.triu(upper) + np.triu(upper, 1).T
+        mass = np.array(pin.crba(self.pin_model, self.pin_data, self.configuration(q)))
+        mass[self._lower] = mass.T[self._lower]
+        return mass
 
     def coriolis_matrix(self, q: FloatArray, dq: FloatArray) -> FloatArray:
         """C(q, q̇) with Ṁ − 2C skew-symmetric (Pinocchio's Christoffel-consistent form)."""
@@ -295,6 +300,8 @@ def _lock(model: pin.Model, locked: Sequence[str] | Mapping[str, float]) -> pin.
     """`model` with the named joints fixed (at neutral, or at the given positions)."""
     if not locked:
         return model
+    if isinstance(locked, str):
+        locked = (locked,)
     positions = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
     unknown = [n for n in positions if not model.existJointName(n)]
     if unknown:

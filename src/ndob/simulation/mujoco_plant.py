@@ -6,46 +6,44 @@ instants it holds the commanded torque τ (zero-order hold) in `qfrc_applied` an
 
     M(q) q̈ + C(q, q̇) q̇ + G(q) = τ + τ_d,ndob + τ_passive + τ_constraint + Jᵀ(q) w(t),
 
-where M, C, G come from MuJoCo's recursive algorithms, τ_passive (`qfrc_passive`: joint
-damping, springs) and τ_constraint (`qfrc_constraint`: dry friction, joint limits) are
-MuJoCo's own forces, and w is the end-effector wrench. `model` is a Pinocchio model built
-from the same MJCF, so the loop compares it with the controller's model as usual.
+with M, C, G from MuJoCo's recursive algorithms, MuJoCo's own `qfrc_passive` (damping,
+springs) and `qfrc_constraint` (dry friction, limits), and w the end-effector wrench.
+`model` is a Pinocchio model of the same MJCF, which the loop compares with the controller's.
 
 **How the ndob disturbances are mapped.**
 
-- `EndEffectorWrench` → `xfrc_applied` of the tool body. MuJoCo applies that wrench at the
-  body's centre of mass c, in world axes; a force f at the tool point p (moment m about p)
-  is the same generalised force as f at c plus the moment m + (p − c) × f, since
-  J_p(p) = J_p(c) − [p − c]× J_ω. That moment is set at the start of each MuJoCo step; when
-  p ≠ c it is held over the step (an O(h) error), when p = c (the bundled SCARA) it is exact.
-- `StribeckFriction`, eq. (18), with `friction="ndob"`: −τ_friction(q̇) enters `qfrc_applied`,
-  evaluated at the start of every MuJoCo step and held over it (RK4 stages included, so the
-  friction term is first-order accurate in h; `RigidBodyPlant` re-evaluates it per stage).
-- `StribeckFriction` with `friction="mujoco"`: MuJoCo's own mechanisms,
+- `EndEffectorWrench` → `xfrc_applied` of the tool body. MuJoCo applies it at the body's
+  centre of mass c, in world axes; a force f at the tool point p (moment m about p) is the
+  same generalised force as f at c with moment m + (p − c) × f, since
+  J_p(p) = J_p(c) − [p − c]× J_ω. The moment is set at the start of each MuJoCo step, so
+  when p ≠ c it is held over the step (O(h) error); when p = c (the bundled SCARA) it is exact.
+- `StribeckFriction` (eq. 18), `friction="ndob"`: −τ_friction(q̇) enters `qfrc_applied`,
+  evaluated at the start of every MuJoCo step and held over it, RK4 stages included: the
+  friction term is first-order in h (`RigidBodyPlant` re-evaluates it at every stage).
+- `StribeckFriction`, `friction="mujoco"`: MuJoCo's own mechanisms,
 
-      dof_damping     += F_v            (viscous, exact)
-      dof_frictionloss += F_s           (dry friction: holds up to F_s at rest)
-      qfrc_applied    += (F_s − F_c)(1 − exp(−q̇²/v_s²)) sgn(q̇)   (residual, by ndob)
+      dof_damping      += F_v        (viscous, exact)
+      dof_frictionloss += F_s        (dry friction: holds up to F_s at rest)
+      qfrc_applied     += (F_s − F_c)(1 − exp(−q̇²/v_s²)) sgn(q̇)   (residual, by ndob)
 
-  Sliding, the three add up to eq. (18) exactly. The residual is continuous in q̇ (it
-  vanishes at q̇ = 0), so holding it over a step is benign; mapping F_c instead of F_s to
-  `frictionloss` would leave a residual that jumps by 2 (F_s − F_c) at q̇ = 0 and would make
-  break-away need only F_c. MuJoCo's `frictionloss` is a soft constraint solved with the
-  other constraints (regularised by `solreffriction`), not the sgn() of eq. (18): at rest it
-  holds any |τ| ≤ F_s (true stiction), and near q̇ = 0 it acts like a very stiff damper.
-- any other term (constant, step, sinusoidal torques) → `qfrc_applied`, evaluated by ndob
+  While sliding the three add up to eq. (18). The residual is continuous in q̇ (zero at
+  q̇ = 0), so holding it over a step is benign; mapping F_c to `frictionloss` instead would
+  leave a residual jumping by 2 (F_s − F_c) at q̇ = 0 and let the joint break away at F_c.
+  `frictionloss` is a soft constraint solved with the others (regularised by
+  `solreffriction`), not the sgn() of (18): at rest it holds any |τ| ≤ F_s (true stiction),
+  near q̇ = 0 it acts like a very stiff damper.
+- any other term (constant, step, sinusoidal torque) → `qfrc_applied`, evaluated by ndob
   at the start of each MuJoCo step.
 
-Damping, `frictionloss`, springs and limits declared in the file are kept (they are part of
-the plant); actuators are disabled (τ goes through `qfrc_applied`) and so are contacts
-unless `contacts=True`, since eq. (1) has none.
+Damping, `frictionloss`, springs and limits declared in the file are kept (they are plant
+physics); actuators are disabled (τ goes through `qfrc_applied`), and contacts too unless
+`contacts=True`, since eq. (1) has none.
 
 **State and determinism.** `advance` re-sets `qpos`, `qvel` and `time` from its arguments at
-every call, so it is a function of (t0, t1, q, q̇, τ) except for the constraint solver's
-warm start (`qacc_warmstart`), which MuJoCo carries between steps and which changes results
-only at solver tolerance and only when constraints are active. `prepare` resets the data, so
-two runs are bit-identical. `acceleration` and `disturbance_torque` use a second `MjData`
-and never disturb the stepping one.
+every call. The only MuJoCo state carried from call to call is the constraint solver's warm
+start (`qacc_warmstart`), which matters only at solver tolerance and only with active
+constraints; `prepare` resets it, so two runs are bit-identical. `acceleration` and
+`disturbance_torque` work on a second `MjData` and never touch the stepping one.
 """
 
 from __future__ import annotations
@@ -67,12 +65,13 @@ from ndob.disturbances.friction import StribeckFriction
 from ndob.disturbances.wrench import EndEffectorWrench
 from ndob.errors import ConfigError, ModelError
 from ndob.models.base import Manipulator
+from ndob.models.pinocchio_model import from_mjcf as pinocchio_from_mjcf
 
 FrictionMode = Literal["mujoco", "ndob"]
 IntegratorName = Literal["euler", "rk4", "implicit", "implicitfast"]
 
 
-# --- MuJoCo 3.x compatibility shims ------------------------------------------------------
+# MuJoCo 3.x compatibility shims: these wrap the API that changed between 3.x releases.
 
 
 def _integrator_code(name: str) -> int:
@@ -89,10 +88,9 @@ def _integrator_code(name: str) -> int:
 
 def _integrator_label(code: int) -> str:
     """Lower-case name of an `opt.integrator` value (reverse lookup, version independent)."""
-    for attr in dir(mujoco.mjtIntegrator):
-        if attr.startswith("mjINT_") and int(getattr(mujoco.mjtIntegrator, attr)) == code:
-            return attr[len("mjINT_") :].lower()
-    return str(code)
+    names = [a for a in dir(mujoco.mjtIntegrator) if a.startswith("mjINT_")]
+    found = [a[6:].lower() for a in names if int(getattr(mujoco.mjtIntegrator, a)) == code]
+    return found[0] if found else str(code)
 
 
 def _full_mass_matrix(m: mujoco.MjModel, d: mujoco.MjData) -> FloatArray:
@@ -106,9 +104,6 @@ def _full_mass_matrix(m: mujoco.MjModel, d: mujoco.MjData) -> FloatArray:
     except TypeError:
         mujoco.mj_fullM(m, out, d.qM)
     return out
-
-
-# --- disturbance bookkeeping --------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -134,9 +129,7 @@ class StribeckResidual:
 def _flatten(disturbance: Disturbance) -> list[Disturbance]:
     if isinstance(disturbance, DisturbanceSum):
         return [t for term in disturbance.terms for t in _flatten(term)]
-    if isinstance(disturbance, NoDisturbance):
-        return []
-    return [disturbance]
+    return [] if isinstance(disturbance, NoDisturbance) else [disturbance]
 
 
 def _split(
@@ -156,9 +149,6 @@ def _split(
 
 def _names(m: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(m, obj, i) or f"#{i}" for i in range(count)]
-
-
-# --- the plant -----------------------------------------------------------------------------
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,17 +207,12 @@ class MujocoPlant:
             m.dof_frictionloss[:] += np.asarray(friction.static)
         tool = self.tool or _names(m, mujoco.mjtObj.mjOBJ_BODY, m.nbody)[-1]
         body, point = _tool_point(m, tool)
-        set_ = object.__setattr__
-        set_(self, "tool", tool)
-        set_(self, "_m", m)
-        set_(self, "_data", mujoco.MjData(m))
-        set_(self, "_scratch", mujoco.MjData(m))
-        set_(self, "_last_torque", np.zeros(m.nv))
-        set_(self, "_wrenches", wrenches)
-        set_(self, "_terms", terms)
-        set_(self, "_body", body)
-        set_(self, "_point", point)  # tool point from the COM, in the inertial frame's axes
-        set_(self, "_offset", bool(np.any(point != 0.0)))
+        values = {"tool": tool, "_m": m, "_data": mujoco.MjData(m), "_scratch": mujoco.MjData(m)}
+        values.update(_last_torque=np.zeros(m.nv), _wrenches=wrenches, _terms=terms, _body=body)
+        # _point: tool point − COM, in the inertial frame's axes
+        values.update(_point=point, _offset=bool(np.any(point != 0.0)))
+        for key, value in values.items():
+            object.__setattr__(self, key, value)
 
     @classmethod
     def from_mjcf(
@@ -241,8 +226,6 @@ class MujocoPlant:
         contacts: bool = False,
     ) -> MujocoPlant:
         """Compile `path` with MuJoCo and build the plant's Pinocchio model from it too."""
-        from ndob.models.pinocchio_model import from_mjcf as pinocchio_from_mjcf
-
         p = Path(path).expanduser()
         if not p.is_file():
             raise ModelError(f"MJCF file {str(p)!r} does not exist; check the path")
@@ -258,8 +241,6 @@ class MujocoPlant:
             m, model, tool, disturbance or NoDisturbance(), friction, timestep, integrator,
             contacts, str(p),
         )  # fmt: skip
-
-    # --- the Plant contract ---
 
     def prepare(self, t_end: float) -> None:
         """Cache the breakpoints in (0, t_end) and reset MuJoCo's data (warm start included)."""
@@ -345,8 +326,6 @@ class MujocoPlant:
             "contacts": self.contacts,
         }
 
-    # --- internals ---
-
     def _tool_world(self, d: mujoco.MjData) -> FloatArray:
         """World position of the tool point (needs the kinematics of `d`)."""
         b = self._body
@@ -376,7 +355,7 @@ class MujocoPlant:
         if count <= 0:
             return
         d, h = self._data, self.step
-        if not self._terms and not self._offset:
+        if not self._terms and not (self._offset and self._wrenches):
             self._set_inputs(d, t, torque)  # constant between breakpoints
             mujoco.mj_step(self._m, d, count)
             return
@@ -405,10 +384,10 @@ def _check_joints(m: mujoco.MjModel, model: Manipulator | None) -> None:
                 f"MJCF joint {names[j]!r} is {label}; MujocoPlant supports only 1-DOF hinge and "
                 "slide joints (no free, ball or floating base)"
             )
-    if m.njnt == 0:
-        raise ModelError("the MJCF has no joints; nothing to control")
-    if model is not None and tuple(model.joint_names) != tuple(names):
-        raise ModelError(f"MuJoCo joints {names} differ from the model's {list(model.joint_names)}")
+    wanted = names if model is None else list(model.joint_names)
+    if not names or wanted != names:
+        why = f"joints {names} differ from the model's {wanted}" if names else "has no joints"
+        raise ModelError(f"the MJCF {why}")
 
 
 def _tool_point(m: mujoco.MjModel, tool: str) -> tuple[int, FloatArray]:
@@ -417,11 +396,8 @@ def _tool_point(m: mujoco.MjModel, tool: str) -> tuple[int, FloatArray]:
     A site's point is `site_pos`; a body's is its frame origin (as Pinocchio's BODY frame).
     """
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tool)
-    body = (
-        int(m.site_bodyid[site])
-        if site >= 0
-        else mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, tool)
-    )
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, tool)
+    body = int(m.site_bodyid[site]) if site >= 0 else body
     if body < 0:
         sites = _names(m, mujoco.mjtObj.mjOBJ_SITE, m.nsite)
         bodies = _names(m, mujoco.mjtObj.mjOBJ_BODY, m.nbody)

@@ -97,10 +97,18 @@ class RigidBodyPlant:
         hi = bisect.bisect_left(self._breaks, t1 - 1e-12)
         edges = [t0, *self._breaks[lo:hi], t1]
         for a, b in zip(edges[:-1], edges[1:], strict=True):
+            # On [a, b] the piecewise-constant terms take their value on the open interval:
+            # a stage at t = b would see the value *after* a switch at b, so it is evaluated
+            # a hair before b (the left limit).
+            left_of_b = b - 1e-12 * max(1.0, abs(b))
+
+            def segment_rhs(t: float, x: FloatArray, _b: float = left_of_b) -> FloatArray:
+                return rhs(min(t, _b), x)
+
             if self.integrator == "rk4":
-                x = rk4_interval(rhs, a, b, x, self.step)
+                x = rk4_interval(segment_rhs, a, b, x, self.step)
             else:
-                sol = solve_ivp(rhs, (a, b), x, method=self.ivp_method, rtol=self.rtol, atol=self.atol)
+                sol = solve_ivp(segment_rhs, (a, b), x, method=self.ivp_method, rtol=self.rtol, atol=self.atol)
                 x = sol.y[:, -1]
         return x[:n], x[n:]
 

@@ -1,0 +1,96 @@
+"""`supports` and `simulate_compiled`: the compiled path behind `simulate(..., path=...)`.
+
+`simulate_compiled` returns the same `SimulationResult` as `ndob.simulation.loop.simulate`
+(same arrays, the same metadata assembled by the same code, plus `"path": "compiled"`) and
+raises the same `SimulationDiverged`, with the partial result in `.partial`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ndob._validate import FloatArray
+from ndob.errors import ConfigError, SimulationDiverged
+from ndob.fast import layout as L
+from ndob.fast.kernel_loop import run_single
+from ndob.fast.lower import LoweredLoop, Unsupported, lower
+from ndob.references import Reference
+from ndob.results import SimulationResult
+from ndob.simulation.loop import _assemble, _Recorder
+from ndob.simulation.plant import Plant
+from ndob.simulation.settings import SimulationSettings
+
+
+def supports(
+    plant: Plant, controller: object, reference: Reference, settings: SimulationSettings
+) -> tuple[bool, str]:
+    """(True, "") when the compiled kernel can run this loop, else (False, the reason).
+
+    An invalid configuration (joints that disagree, bad noise shapes) raises the same
+    error as the Python loop would.
+    """
+    lowered = lower(plant, controller, reference, settings)
+    if isinstance(lowered, Unsupported):
+        return False, lowered.reason
+    return True, ""
+
+
+def failure_message(code: int, joint: int, value: float, t: float, names: tuple[str, ...]) -> str:
+    """The Python loop's description of a divergence (see `ndob.simulation.loop._check`)."""
+    if code == L.BAD_STATE:
+        return f"observer state is non-finite at t = {t:.6g} s"
+    label = "q" if code == L.BAD_Q else "dq"
+    return f"{label}[{names[joint]}] = {value:.3g} at t = {t:.6g} s"
+
+
+def run_lowered(lowered: LoweredLoop) -> tuple[np.ndarray, int, int, int, float]:
+    """(record (7, N+1, n), count, code, joint, value) of one lowered loop."""
+    record = np.zeros((len(L.RECORDED), lowered.steps + 1, lowered.n_joints))
+    count, code, joint, value = run_single(
+        lowered.ints,
+        lowered.floats,
+        lowered.initial_position,
+        lowered.initial_velocity,
+        lowered.noise(),
+        record,
+    )
+    return record, int(count), int(code), int(joint), float(value)
+
+
+def simulate_compiled(
+    plant: Plant,
+    controller: object,
+    reference: Reference,
+    settings: SimulationSettings,
+    initial_position: FloatArray | None = None,
+    initial_velocity: FloatArray | None = None,
+    metadata: dict[str, object] | None = None,
+) -> SimulationResult:
+    """Run the sampled-data loop in the compiled kernel; same contract as `simulate`.
+
+    Raises `ConfigError` when the configuration has no compiled form (see `supports`).
+    """
+    lowered = lower(plant, controller, reference, settings, initial_position, initial_velocity)
+    if isinstance(lowered, Unsupported):
+        raise ConfigError(f"the compiled path does not support this configuration: {lowered.reason}")
+    record, count, code, joint, value = run_lowered(lowered)
+    n, period = lowered.n_joints, settings.control_period
+    rec = _Recorder(0, n)
+    rec.t = np.arange(lowered.steps + 1) * period
+    rec.arrays = dict(zip(L.RECORDED, record, strict=True))
+    rec.count = count
+    failure = None
+    if code != L.OK:
+        t_fail = (count - 1) * period + period
+        failure = failure_message(code, joint, value, t_fail, plant.model.joint_names)
+    meta = {**(metadata or {}), "path": "compiled"}
+    result = _assemble(rec, plant, controller, settings, meta, failure)  # type: ignore[arg-type]
+    if failure is not None:
+        raise SimulationDiverged(
+            f"simulation diverged: {failure}. Lower the gains, shorten the control period or "
+            "check the model; the partial result is kept in .partial",
+            time=float(rec.t[rec.count - 1] + period),
+            variable=failure.split(" ")[0],
+            partial=result,
+        )
+    return result

@@ -1,0 +1,164 @@
+"""Monte Carlo through the compiled kernel: many loops, metrics only, in parallel.
+
+    metrics = run_batch([(plant, controller, reference, settings), ...], threads=2)
+    metrics[0]["rms_error"]  # per joint, as compute_metrics(simulate(...)).to_dict()
+
+Samples are lowered (`ndob.fast.lower`) and stacked into 2-D spec arrays (`stack`); each row
+is padded to the longest spec, which is harmless because every block is addressed by its
+own offsets. Samples may differ in any parameter and even in structure, but must share the
+number of joints and of control periods. Memory is O(samples × joints), plus, only while
+sensor noise is on, the pre-drawn noise of one chunk of samples at a time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ndob.errors import ConfigError
+from ndob.fast import layout as L
+from ndob.fast.kernel_batch import run_many
+from ndob.fast.lower import LoweredLoop, Unsupported, lower
+
+#: Pre-drawn noise per chunk of samples is kept below this many bytes.
+NOISE_CHUNK_BYTES = 256 * 2**20
+
+
+@dataclass(frozen=True)
+class StackedLoops:
+    """Lowered loops as stacked arrays: one row per sample (see module docs)."""
+
+    ints: np.ndarray  # (S, max int length)
+    floats: np.ndarray  # (S, max float length)
+    initial_position: np.ndarray  # (S, n)
+    initial_velocity: np.ndarray  # (S, n)
+    noisy: np.ndarray  # (S,) bool
+    seeds: np.ndarray  # (S,) int
+    steps: int
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.ints.shape[0])
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.initial_position.shape[1])
+
+
+@dataclass(frozen=True)
+class BatchMetrics:
+    """Per-sample metrics, each (S, n), with `diverged` (S,) and `recorded` instants (S,)."""
+
+    rms_error: np.ndarray
+    max_error: np.ndarray
+    steady_state_error: np.ndarray
+    disturbance_rms_error: np.ndarray
+    control_effort: np.ndarray
+    diverged: np.ndarray
+    recorded: np.ndarray
+
+    def to_dicts(self) -> list[dict[str, object]]:
+        """One dict per sample: the keys of `JointMetrics.to_dict()` plus the two flags."""
+        out = []
+        for s in range(self.diverged.shape[0]):
+            row: dict[str, object] = {name: getattr(self, name)[s].tolist() for name in L.METRICS}
+            row["diverged"] = bool(self.diverged[s])
+            row["recorded"] = int(self.recorded[s])
+            out.append(row)
+        return out
+
+
+Item = LoweredLoop | tuple[object, object, object, object]
+
+
+def _as_lowered(index: int, item: Item) -> LoweredLoop:
+    if isinstance(item, LoweredLoop):
+        return item
+    lowered = lower(*item)  # type: ignore[arg-type]
+    if isinstance(lowered, Unsupported):
+        raise ConfigError(f"batch sample {index} has no compiled form: {lowered.reason}")
+    return lowered
+
+
+def stack(items: Sequence[Item]) -> StackedLoops:
+    """Stack lowered loops or (plant, controller, reference, settings) tuples."""
+    loops = [_as_lowered(i, item) for i, item in enumerate(items)]
+    if not loops:
+        raise ConfigError("a batch needs at least one sample")
+    first = loops[0]
+    for i, lp in enumerate(loops):
+        if lp.n_joints != first.n_joints or lp.steps != first.steps:
+            raise ConfigError(
+                f"batch sample {i} has {lp.n_joints} joints and {lp.steps} control periods, "
+                f"sample 0 has {first.n_joints} and {first.steps}; a batch must share both"
+            )
+    ints = np.zeros((len(loops), max(lp.ints.size for lp in loops)), dtype=np.int64)
+    floats = np.zeros((len(loops), max(lp.floats.size for lp in loops)))
+    for s, lp in enumerate(loops):
+        ints[s, : lp.ints.size] = lp.ints
+        floats[s, : lp.floats.size] = lp.floats
+    return StackedLoops(
+        ints=ints,
+        floats=floats,
+        initial_position=np.array([lp.initial_position for lp in loops]),
+        initial_velocity=np.array([lp.initial_velocity for lp in loops]),
+        noisy=np.array([lp.noisy for lp in loops]),
+        seeds=np.array([lp.seed for lp in loops], dtype=np.int64),
+        steps=first.steps,
+    )
+
+
+def _noise(batch: StackedLoops, lo: int, hi: int) -> np.ndarray:
+    n = batch.n_joints
+    if not batch.noisy[lo:hi].any():
+        return np.zeros((hi - lo, 0, 2, n))
+    out = np.zeros((hi - lo, batch.steps + 1, 2, n))
+    for s in range(lo, hi):
+        if batch.noisy[s]:
+            rng = np.random.default_rng(int(batch.seeds[s]))
+            out[s - lo] = rng.standard_normal((batch.steps + 1, 2, n))
+    return out
+
+
+def run_batch_arrays(items: StackedLoops | Sequence[Item], threads: int | None = None) -> BatchMetrics:
+    """Metrics of every sample as arrays (see `BatchMetrics`); `threads` numba threads.
+
+    `threads=None` uses numba's current setting (all cores unless changed); the previous
+    setting is restored afterwards.
+    """
+    batch = items if isinstance(items, StackedLoops) else stack(items)
+    count, n = batch.n_samples, batch.n_joints
+    metrics = np.zeros((count, L.N_METRICS, n))
+    status = np.zeros((count, 3), dtype=np.int64)
+    values = np.zeros(count)
+    chunk = count
+    if batch.noisy.any():
+        chunk = max(1, NOISE_CHUNK_BYTES // ((batch.steps + 1) * 2 * n * 8))
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    try:
+        for lo in range(0, count, chunk):
+            hi = min(count, lo + chunk)
+            run_many(
+                batch.ints[lo:hi],
+                batch.floats[lo:hi],
+                batch.initial_position[lo:hi],
+                batch.initial_velocity[lo:hi],
+                _noise(batch, lo, hi),
+                metrics[lo:hi],
+                status[lo:hi],
+                values[lo:hi],
+            )
+    finally:
+        numba.set_num_threads(previous)
+    per_metric = {name: metrics[:, m, :] for m, name in enumerate(L.METRICS)}
+    return BatchMetrics(diverged=status[:, 1] != L.OK, recorded=status[:, 0], **per_metric)
+
+
+def run_batch(items: StackedLoops | Sequence[Item], threads: int | None = None) -> list[dict[str, object]]:
+    """Metric dicts, one per sample, in order (see `BatchMetrics.to_dicts`)."""
+    return run_batch_arrays(items, threads).to_dicts()

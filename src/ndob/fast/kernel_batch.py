@@ -1,0 +1,165 @@
+"""Compiled Monte Carlo: many loops in a `prange`, metrics accumulated on the fly.
+
+Nothing of a run's time series is kept: per sample only O(n) sums and, for the
+steady-state error, the plateau windows of its reference. The metrics are those of
+`ndob.analysis.metrics` over the recorded instants k = 0..K−1 (K = N + 1, or fewer when the
+run diverged, as for `compute_metrics(exc.partial)`):
+
+    rms_error_j = √(Σ_k Δq_kj² / K),   max_error_j = max_k |Δq_kj|,
+    disturbance_rms_error_j = √(Σ_k (τ_d − τ̂_d)_kj² / K),   control_effort_j = √(Σ_k τ_kj² / K),
+    steady_state_error_j = mean over plateaus [a, b) of the mean |Δq_kj| for k in
+        [b − max(1, ⌊(b − a)/4⌋), b),
+
+a plateau being a stretch of at least `MIN_STRETCH_SAMPLES` instants with unchanged q_d and
+q̇_d = 0. The reference does not depend on the state, so `scan_plateaus` finds the windows
+in a first pass over it; a diverged run is run again with the windows of its truncated
+reference (a last plateau cut short by the divergence ends where the record ends).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
+from ndob.fast.kernel_loop import control_instant, finish_instant, workspace
+from ndob.fast.kernel_terms import reference
+from ndob.fast.layout import (
+    H_FSET,
+    H_N,
+    H_REF,
+    H_STEPS,
+    N_METRICS,
+    OK,
+    S_PERIOD,
+    V_DQ,
+    V_DQD,
+    V_HAT,
+    V_Q,
+    V_QD,
+    V_TAU,
+    V_TAUD,
+)
+
+
+@njit(cache=True)
+def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ignore[no-untyped-def]
+    """counts[j] ← number of steady-state windows of joint j in the first `count` instants.
+
+    With `store`, also starts[j, i], ends[j, i] ← window i of joint j (the constant
+    stretches of `ndob.analysis.metrics.constant_stretches`, then their last quarter).
+    """
+    n = ints[H_N]
+    period = floats[ints[H_FSET] + S_PERIOD]
+    pos, vel, acc = np.zeros(n), np.zeros(n), np.zeros(n)
+    prev = np.zeros(n)
+    begin = np.full(n, -1, dtype=np.int64)
+    counts[:] = 0
+    for k in range(count + 1):
+        if k < count:
+            reference(ints, floats, ints[H_REF], k * period, pos, vel, acc)
+        for j in range(n):
+            if k < count:
+                step = 0.0 if k == 0 else pos[j] - prev[j]
+                new = k == 0 or step != 0.0
+                still = (k == 0 or step == 0.0) and vel[j] == 0.0
+                holding = still or (new and vel[j] == 0.0)
+                close = begin[j] >= 0 and (not holding or new)
+            else:
+                holding, close = False, begin[j] >= 0
+            if close:
+                a, b = begin[j], k
+                if b - a >= MIN_STRETCH_SAMPLES:
+                    if store:
+                        starts[j, counts[j]] = b - max(1, (b - a) // 4)
+                        ends[j, counts[j]] = b
+                    counts[j] += 1
+                begin[j] = -1
+            if k < count and begin[j] < 0 and holding:
+                begin[j] = k
+            if k < count:
+                prev[j] = pos[j]
+
+
+@njit(cache=True)
+def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
+    n = ints[H_N]
+    counts = np.zeros(n, dtype=np.int64)
+    empty = np.zeros((n, 0), dtype=np.int64)
+    scan_plateaus(ints, floats, count, empty, empty, counts, False)
+    width = max(1, counts.max())
+    starts = np.zeros((n, width), dtype=np.int64)
+    ends = np.zeros((n, width), dtype=np.int64)
+    scan_plateaus(ints, floats, count, starts, ends, counts, True)
+    return starts, ends, counts
+
+
+@njit(cache=True)
+def run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out):  # type: ignore[no-untyped-def]
+    """One loop with metrics only: out[m, j] for the rows of `layout.METRICS`.
+
+    Returns (count, code, joint, value) as `kernel_loop.run_single`.
+    """
+    n = ints[H_N]
+    steps = ints[H_STEPS]
+    vec, mat, jac, pivots, stage = workspace(n)
+    vec[V_Q, :] = q0
+    vec[V_DQ, :] = dq0
+    sums = np.zeros((N_METRICS, n))  # Σ Δq², max |Δq|, Σ of window means, Σ Δτ², Σ τ²
+    window_sum = np.zeros(n)
+    cursor = np.zeros(n, dtype=np.int64)
+    recorded, code, joint, value = steps + 1, OK, 0, 0.0
+    for k in range(steps + 1):
+        control_instant(ints, floats, k, noise, vec, mat, jac, pivots)
+        for j in range(n):
+            e = vec[V_QD, j] - vec[V_Q, j]
+            sums[0, j] += e * e
+            if abs(e) > sums[1, j] or math.isnan(e):
+                sums[1, j] = abs(e)
+            d = vec[V_TAUD, j] - vec[V_HAT, j]
+            sums[3, j] += d * d
+            sums[4, j] += vec[V_TAU, j] * vec[V_TAU, j]
+            i = cursor[j]
+            if i < counts[j] and starts[j, i] <= k < ends[j, i]:
+                window_sum[j] += abs(e)
+                if k == ends[j, i] - 1:
+                    sums[2, j] += window_sum[j] / (ends[j, i] - starts[j, i])
+                    window_sum[j] = 0.0
+                    cursor[j] += 1
+        if k == steps:
+            break
+        code, joint, value = finish_instant(ints, floats, k, vec, mat, jac, pivots, stage)
+        if code != OK:
+            recorded = k + 1
+            break
+    for j in range(n):
+        out[0, j] = math.sqrt(sums[0, j] / recorded)
+        out[1, j] = sums[1, j]
+        out[2, j] = sums[2, j] / counts[j] if counts[j] > 0 else np.nan
+        out[3, j] = math.sqrt(sums[3, j] / recorded)
+        out[4, j] = math.sqrt(sums[4, j] / recorded)
+    return recorded, code, joint, value
+
+
+@njit(cache=True)
+def run_sample(ints, floats, q0, dq0, noise, out):  # type: ignore[no-untyped-def]
+    """Metrics of one sample, re-running a diverged one with its truncated plateaus."""
+    starts, ends, counts = _windows(ints, floats, ints[H_STEPS] + 1)
+    result = run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out)
+    if result[1] != OK:
+        starts, ends, counts = _windows(ints, floats, result[0])
+        result = run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out)
+    return result
+
+
+@njit(parallel=True, cache=True)
+def run_many(ints, floats, q0, dq0, noise, metrics, status, values):  # type: ignore[no-untyped-def]
+    """Samples s in parallel: metrics[s] (N_METRICS × n), status[s] = (count, code, joint)."""
+    for s in prange(ints.shape[0]):
+        count, code, joint, value = run_sample(ints[s], floats[s], q0[s], dq0[s], noise[s], metrics[s])
+        status[s, 0] = count
+        status[s, 1] = code
+        status[s, 2] = joint
+        values[s] = value

@@ -1,0 +1,196 @@
+"""MujocoPlant against independent references: the closed-form SCARA (eq. 16), Pinocchio's
+Jᵀw, eq. (18) integrated by RigidBodyPlant, and a two-phase split at a payload switch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+import ndob.models
+from ndob.controllers import ComputedTorque, DisturbanceCompensated
+from ndob.disturbances import DisturbanceSum, EndEffectorWrench, StribeckFriction
+from ndob.errors import ConfigError, ModelError
+from ndob.models.scara import Scara
+from ndob.observers.nonlinear import PaperObserver
+from ndob.references import SquareWave
+from ndob.simulation import RigidBodyPlant, SimulationSettings, simulate
+from ndob.simulation.mujoco_plant import MujocoPlant, _integrator_code, _integrator_label
+
+SCARA_XML = Path(ndob.models.__file__).parent / "data" / "scara.xml"
+SCARA = Scara()
+CONTROLLER = DisturbanceCompensated(
+    ComputedTorque.create(SCARA, 16.0, 6.0), PaperObserver(SCARA, 10.0, 10.0)
+)
+REFERENCE = SquareWave.create([0.5, 0.5, 0.1, 0.5], [0.2] * 4)  # edges every 0.1 s
+STATE = (np.array([0.3, -0.5, 0.1, 0.2]), np.array([1.0, -0.8, 0.5, -0.6]))
+
+
+def closed_loop(plant, duration: float = 0.3):
+    return simulate(plant, CONTROLLER, REFERENCE, SimulationSettings(duration, 1e-3))
+
+
+def scara(**options) -> MujocoPlant:
+    return MujocoPlant.from_mjcf(SCARA_XML, "tool", **options)
+
+
+def test_twin_mass_matrix_equals_closed_form() -> None:
+    plant = scara()
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q = rng.uniform(-2.0, 2.0, 4)
+        np.testing.assert_allclose(plant.mujoco_mass_matrix(q), SCARA.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(plant.model.mass_matrix(q), SCARA.mass_matrix(q), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "disturbance",
+    [None, EndEffectorWrench.payload((10.0,))],
+    ids=["free", "constant-payload"],
+)
+def test_closed_loop_matches_rigid_body_rk4(disturbance) -> None:
+    mj = closed_loop(scara(disturbance=disturbance, integrator="rk4"))
+    rb = closed_loop(RigidBodyPlant(SCARA, disturbance or DisturbanceSum(()), step=2.5e-4))
+    assert np.abs(mj.q - rb.q).max() < 1e-9
+    assert np.abs(mj.dq - rb.dq).max() < 1e-8
+    # the loop's mismatch accounting (Pinocchio plant model vs closed-form controller model)
+    np.testing.assert_allclose(mj.tau_d, rb.tau_d, atol=1e-8)
+
+
+def test_xfrc_wrench_with_offset_com_equals_jacobian_transpose(tmp_path: Path) -> None:
+    # link 4's centre of mass is moved off the tool site, so the r × f moment is exercised.
+    text = SCARA_XML.read_text()
+    text = text.replace(
+        '<inertial pos="0 0 0" mass="3" diaginertia="0.06 0.06 0.06"/>',
+        '<inertial pos="0.03 -0.02 0.05" mass="3" diaginertia="0.06 0.05 0.04"/>',
+    )
+    text = text.replace(
+        '<site name="tool" pos="0 0 0"/>', '<site name="tool" pos="0.1 0.05 -0.2"/>'
+    )
+    path = tmp_path / "offset.xml"
+    path.write_text(text)
+    wrench = (3.0, -2.0, -10.0, 0.4, -0.3, 0.2)
+    loaded = MujocoPlant.from_mjcf(path, "tool", disturbance=EndEffectorWrench((0.0,), (wrench,)))
+    bare = MujocoPlant.from_mjcf(path, "tool")
+    q, dq = STATE
+    tau = np.array([1.0, -2.0, 40.0, 0.3])
+    model = bare.model  # Pinocchio, independent of MuJoCo's xfrc_applied path
+    expected = model.jacobian(q).T @ np.array(wrench)
+    got = model.mass_matrix(q) @ (
+        loaded.acceleration(0.0, q, dq, tau) - bare.acceleration(0.0, q, dq, tau)
+    )
+    np.testing.assert_allclose(got, expected, atol=1e-10)
+    np.testing.assert_allclose(loaded.disturbance_torque(0.0, q, dq), expected, atol=1e-10)
+
+
+def test_payload_switch_inside_a_period_is_landed_on() -> None:
+    switch = 0.0101  # 1e-4 after t0, not a multiple of the 2.5e-4 timestep
+    payload = EndEffectorWrench.payload((10.0, 5.0), (switch,))
+    plant = scara(disturbance=payload, integrator="rk4")
+    plant.prepare(1.0)
+    q, dq = STATE
+    tau = np.array([1.0, -2.0, 40.0, 0.3])
+    got = plant.advance(0.010, 0.011, q, dq, tau)
+    # Reference: eq. (1) integrated in two phases, each with its own constant payload.
+    before = RigidBodyPlant(SCARA, EndEffectorWrench.payload((10.0,)), step=2.5e-4)
+    after = RigidBodyPlant(SCARA, EndEffectorWrench.payload((5.0,)), step=2.5e-4)
+    mid = before.advance(0.010, switch, q, dq, tau)
+    want = after.advance(switch, 0.011, *mid, tau)
+    np.testing.assert_allclose(got[0], want[0], atol=1e-12)
+    np.testing.assert_allclose(got[1], want[1], atol=1e-10)
+    assert plant.step == 2.5e-4  # the shortened step did not leak
+
+
+def test_ndob_friction_converges_to_rigid_body_at_first_order() -> None:
+    friction = StribeckFriction(smooth_epsilon=1e-2)
+    ref = closed_loop(RigidBodyPlant(SCARA, friction, step=1.25e-4), duration=0.2)
+    errors = []
+    steps = (5e-4, 2.5e-4, 1.25e-4)
+    for h in steps:
+        mj = closed_loop(scara(disturbance=friction, timestep=h, integrator="rk4"), duration=0.2)
+        errors.append(np.abs(mj.dq - ref.dq).max())
+    slope = np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    assert 0.8 < slope < 1.3, (errors, slope)  # friction held over each step: first order
+    assert errors[1] < 2e-3
+
+
+def test_mujoco_friction_matches_eq18_while_sliding_and_sticks_at_rest() -> None:
+    friction = StribeckFriction()
+    payload = EndEffectorWrench.payload((10.0,))
+    plant = scara(disturbance=DisturbanceSum((friction, payload)), friction="mujoco")
+    q, dq = STATE  # every joint sliding fast: frictionloss saturates at F_s
+    want = friction.torque(0.0, q, dq, SCARA) + payload.torque(0.0, q, dq, SCARA)
+    np.testing.assert_allclose(plant.disturbance_torque(0.0, q, dq), want, atol=1e-9)
+    rest, tau = np.zeros(4), np.array([0.0, 0.0, 58.8, 0.5])  # |τ4| < F_s4 = 0.7
+    free = scara().acceleration(0.0, rest, rest, tau)[3]
+    held = plant.acceleration(0.0, rest, rest, tau)[3]
+    assert abs(held) < 0.2 * abs(free)  # soft constraint: most, not all, is held
+
+
+def test_mujoco_friction_closed_loop_is_close_to_eq18_and_deterministic() -> None:
+    friction = StribeckFriction()
+    plant = scara(disturbance=friction, friction="mujoco")
+    first, second = closed_loop(plant), closed_loop(plant)
+    np.testing.assert_array_equal(first.q, second.q)
+    ref = closed_loop(RigidBodyPlant(SCARA, friction, step=2.5e-4))
+    assert np.abs(first.q - ref.q).max() < 1e-4
+
+
+def test_disturbance_torque_accounts_for_everything_mujoco_applies() -> None:
+    friction = StribeckFriction()
+    plant = scara(
+        disturbance=DisturbanceSum((friction, EndEffectorWrench.payload((10.0,)))),
+        friction="mujoco",
+    )
+    plant.prepare(1.0)
+    q, dq = STATE
+    tau = np.array([1.0, 2.0, 50.0, 0.1])
+    plant.advance(0.0, 1e-3, q, dq, tau)  # disturbance_torque uses the torque last held
+    ddq = plant.acceleration(0.0, q, dq, tau)
+    effective = SCARA.mass_matrix(q) @ ddq + SCARA.bias_forces(q, dq) - tau
+    np.testing.assert_allclose(plant.disturbance_torque(0.0, q, dq), effective, atol=1e-9)
+
+
+def test_describe_and_integrator_names() -> None:
+    info = scara(integrator="rk4", friction="mujoco").describe()
+    assert info["kind"] == "mujoco" and info["mujoco_version"] == mujoco.__version__
+    assert (info["integrator"], info["friction"], info["timestep"]) == ("rk4", "mujoco", 2.5e-4)
+    assert _integrator_label(_integrator_code("implicitfast")) == "implicitfast"
+    with pytest.raises(ConfigError, match="no integrator"):
+        _integrator_code("leapfrog")
+
+
+BAD_JOINT = """<mujoco><worldbody><body name="b"><joint name="j" type="{kind}"/>
+<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize("kind", ["free", "ball"])
+def test_rejects_joints_that_are_not_hinge_or_slide(tmp_path: Path, kind: str) -> None:
+    path = tmp_path / f"{kind}.xml"
+    path.write_text(BAD_JOINT.format(kind=kind))
+    with pytest.raises(ModelError, match="only 1-DOF hinge and slide"):
+        MujocoPlant.from_mjcf(path)
+
+
+def test_rejects_bad_input(tmp_path: Path) -> None:
+    with pytest.raises(ModelError, match="does not exist"):
+        MujocoPlant.from_mjcf(tmp_path / "missing.xml")
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco><worldbody><body></mujoco>")
+    with pytest.raises(ModelError, match="could not compile"):
+        MujocoPlant.from_mjcf(broken)
+    with pytest.raises(ModelError, match="no site or body named 'gripper'"):
+        MujocoPlant.from_mjcf(SCARA_XML, "gripper")
+    with pytest.raises(ConfigError, match="friction must be"):
+        scara(friction="coulomb")
+    with pytest.raises(ConfigError, match="friction has 2 joints"):
+        scara(
+            disturbance=StribeckFriction((0.1,) * 2, (0.2,) * 2, (0.1,) * 2, (0.1,) * 2),
+            friction="mujoco",
+        )
+    plant = scara(timestep=3e-4)
+    plant.prepare(1.0)
+    with pytest.raises(ConfigError, match="whole number of MuJoCo timesteps"):
+        plant.advance(0.0, 1e-3, *STATE, np.zeros(4))

@@ -1,0 +1,82 @@
+"""Scenario files: validation errors name the key and the file; the bundled file shows every default."""
+
+from __future__ import annotations
+
+import tomllib
+
+import pytest
+
+from ndob.errors import ConfigError
+from ndob.scenario import build_case, bundled_scenario, load_scenario
+from ndob.scenario import schema
+
+
+def write(tmp_path, text: str):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+MINIMAL = """
+[reference]
+kind = "square"
+amplitude = [0.5, 0.5, 0.1, 0.5]
+period = 10.0
+"""
+
+
+def test_paper_scenario_loads_and_builds():
+    sc = load_scenario(bundled_scenario("paper_scara"))
+    assert list(sc["cases"]) == ["ctc", "dob", "dob_printed_sign"]
+    case = build_case(sc, "dob")
+    assert case.plant.model is not case.controller.model  # separate objects, even when equal
+    assert case.controller.observer.coupling_sign == "corrected"
+    assert build_case(sc, "dob_printed_sign").controller.observer.coupling_sign == "printed"
+
+
+def test_bundled_file_spells_out_every_default():
+    raw = tomllib.loads(bundled_scenario("paper_scara").read_text())
+    for section in ("simulation", "noise", "plant", "controller"):
+        assert set(raw[section]) == set(schema.allowed(section)), section
+    for case in raw["cases"].values():
+        assert set(case) == set(schema.OBSERVERS[case["observer"]]) | set(schema.CASE_EXTRA)
+    for term in raw["disturbance"]:
+        assert set(term) == set(schema.DISTURBANCES[term["kind"]])
+
+
+def test_unknown_key_names_key_and_file(tmp_path):
+    path = write(tmp_path, MINIMAL + "\n[simulation]\ncontrol_perod = 0.001\n")
+    with pytest.raises(ConfigError, match=r"s\.toml \[simulation\]: unknown key 'control_perod'"):
+        load_scenario(path)
+
+
+def test_unknown_section_and_kind(tmp_path):
+    with pytest.raises(ConfigError, match="unknown section 'simulatoin'"):
+        load_scenario(write(tmp_path, MINIMAL + "\n[simulatoin]\n"))
+    with pytest.raises(ConfigError, match="kind = 'triangle'"):
+        load_scenario(write(tmp_path, '[reference]\nkind = "triangle"\n'))
+
+
+def test_type_and_value_errors(tmp_path):
+    with pytest.raises(ConfigError, match="'duration' must be a number"):
+        load_scenario(write(tmp_path, MINIMAL + '\n[simulation]\nduration = "long"\n'))
+    with pytest.raises(ConfigError, match="whole multiple"):
+        load_scenario(write(tmp_path, MINIMAL + "\n[simulation]\nplant_step = 3e-4\n"))
+    with pytest.raises(ConfigError, match="required key 'amplitude'"):
+        load_scenario(write(tmp_path, '[reference]\nkind = "square"\nperiod = 1.0\n'))
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_scenario(write(tmp_path, "[reference\n"))
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_scenario(tmp_path / "missing.toml")
+
+
+def test_joint_count_mismatch_between_reference_and_model(tmp_path):
+    sc = load_scenario(write(tmp_path, '[reference]\nkind = "square"\namplitude = [0.5, 0.5]\nperiod = 1.0\n'))
+    with pytest.raises(ConfigError, match="has 2 joints but the model 'scara' has 4"):
+        build_case(sc, "default")
+
+
+def test_non_spd_gain_in_file(tmp_path):
+    sc = load_scenario(write(tmp_path, MINIMAL + "\n[controller]\nkp = -3.0\n"))
+    with pytest.raises(ConfigError, match="K_p must be positive definite"):
+        build_case(sc, "default")
