@@ -56,7 +56,10 @@ def rotor() -> Rotor:
 
 def paper_disturbance(smooth_epsilon: float | None = None) -> DisturbanceSum:
     return DisturbanceSum(
-        (StribeckFriction(smooth_epsilon=smooth_epsilon), EndEffectorWrench.payload((10.0, 5.0), (7.0,)))
+        (
+            StribeckFriction(smooth_epsilon=smooth_epsilon),
+            EndEffectorWrench.payload((10.0, 5.0), (7.0,)),
+        )
     )
 
 

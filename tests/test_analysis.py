@@ -22,7 +22,19 @@ def synthetic_result() -> SimulationResult:
     q = q_d - err
     tau = np.ones((len(t), 2)) * [3.0, 4.0]
     tau_d = np.zeros((len(t), 2))
-    return SimulationResult(t, q, np.zeros_like(q), q_d, dq_d, tau, tau_d, tau_d + 0.5, np.zeros(len(t)), ("a", "b"), ("revolute", "prismatic"))
+    return SimulationResult(
+        t,
+        q,
+        np.zeros_like(q),
+        q_d,
+        dq_d,
+        tau,
+        tau_d,
+        tau_d + 0.5,
+        np.zeros(len(t)),
+        ("a", "b"),
+        ("revolute", "prismatic"),
+    )
 
 
 def test_metrics_on_known_signal():

@@ -21,10 +21,43 @@ def short_scenario(tmp_path, duration: float = 0.3, extra: str = "") -> str:
 
 
 def test_check_gains_text_and_json(capsys):
-    assert main(["check-gains", "--kp", "16", "--kv", "6", "--alpha", "10", "--gamma", "10", "--joints", "4"]) == 0
+    assert (
+        main(
+            [
+                "check-gains",
+                "--kp",
+                "16",
+                "--kv",
+                "6",
+                "--alpha",
+                "10",
+                "--gamma",
+                "10",
+                "--joints",
+                "4",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "[FAIL] K_v > gamma I" in out and "[ok] K_p symmetric positive definite" in out
-    assert main(["check-gains", "--kp", "16,16", "--kv", "12", "--alpha", "10", "--gamma", "5", "--json"]) == 0
+    assert (
+        main(
+            [
+                "check-gains",
+                "--kp",
+                "16,16",
+                "--kv",
+                "12",
+                "--alpha",
+                "10",
+                "--gamma",
+                "5",
+                "--json",
+            ]
+        )
+        == 0
+    )
     report = json.loads(capsys.readouterr().out)
     assert report["all_hold"] is True
 
@@ -34,7 +67,9 @@ def test_check_gains_bad_input(capsys):
         main(["check-gains", "--kp", "abc", "--kv", "6", "--alpha", "1", "--gamma", "1"])
     assert info.value.code == 2
     assert "expected a number" in capsys.readouterr().err
-    assert main(["check-gains", "--kp", "1,2", "--kv", "1,2,3", "--alpha", "1", "--gamma", "1"]) == 2
+    assert (
+        main(["check-gains", "--kp", "1,2", "--kv", "1,2,3", "--alpha", "1", "--gamma", "1"]) == 2
+    )
     err = capsys.readouterr().err
     assert err.startswith("ndob: error:") and err.count("\n") == 1
 
@@ -73,12 +108,20 @@ def test_models_lists_bundled_robots(capsys):
 
 def test_help_of_every_command():
     for cmd in ([], ["reproduce"], ["run"], ["check-gains"], ["models"], ["sweep"]):
-        proc = subprocess.run([sys.executable, "-m", "ndob.cli", *cmd, "--help"], capture_output=True, text=True, check=False)
+        proc = subprocess.run(
+            [sys.executable, "-m", "ndob.cli", *cmd, "--help"],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         assert proc.returncode == 0 and "usage: ndob" in proc.stdout
 
 
 def test_no_traceback_from_subprocess(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "ndob.cli", "run", str(tmp_path / "missing.toml")], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "ndob.cli", "run", str(tmp_path / "missing.toml")],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr

@@ -27,7 +27,9 @@ def test_stribeck_hand_values():
     assert expected == pytest.approx(1.6258, abs=1e-4)  # by hand: 0.3097 + 1.2876 + 0.0285
     # v = -0.5: exp(-(0.5/0.19)^2) = 9.8e-4
     e = math.exp(-((0.5 / 0.19) ** 2))
-    assert f.friction_torque(np.array([-0.5]))[0] == pytest.approx(-(0.49 * (1 - e) + 3.5 * e) - 0.075, rel=1e-12)
+    assert f.friction_torque(np.array([-0.5]))[0] == pytest.approx(
+        -(0.49 * (1 - e) + 3.5 * e) - 0.075, rel=1e-12
+    )
     # far above the Stribeck velocity, Coulomb plus viscous: 0.49 + 0.15·2
     assert f.friction_torque(np.array([2.0]))[0] == pytest.approx(0.79, rel=1e-9)
     assert f.friction_torque(np.array([0.0]))[0] == 0.0
@@ -46,7 +48,10 @@ def test_smooth_sign_approximates_sign():
     smooth = StribeckFriction(smooth_epsilon=1e-3)
     dq = np.array([0.1, -0.2, 0.05, -0.3])
     np.testing.assert_allclose(smooth.friction_torque(dq), exact.friction_torque(dq), rtol=1e-6)
-    assert smooth.friction_torque(np.array([1e-4, 0, 0, 0]))[0] < exact.friction_torque(np.array([1e-4, 0, 0, 0]))[0]
+    assert (
+        smooth.friction_torque(np.array([1e-4, 0, 0, 0]))[0]
+        < exact.friction_torque(np.array([1e-4, 0, 0, 0]))[0]
+    )
 
 
 def test_payload_schedule_and_breakpoints():
@@ -74,7 +79,9 @@ def test_joint_torques_and_sum():
 
 def test_bad_disturbances():
     with pytest.raises(ConfigError, match="same length"):
-        StribeckFriction(coulomb=(1.0,), static=(1.0, 2.0), viscous=(0.0,), stribeck_velocity=(1.0,))
+        StribeckFriction(
+            coulomb=(1.0,), static=(1.0, 2.0), viscous=(0.0,), stribeck_velocity=(1.0,)
+        )
     with pytest.raises(ConfigError, match="non-negative"):
         StribeckFriction(coulomb=(-1.0,), static=(1.0,), viscous=(0.0,), stribeck_velocity=(1.0,))
     with pytest.raises(ConfigError, match="start at 0"):

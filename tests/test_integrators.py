@@ -13,7 +13,9 @@ def test_rk4_order_on_harmonic_oscillator():
     f = lambda t, x: np.array([x[1], -4.0 * x[0]])  # noqa: E731
     exact = np.array([np.cos(2.0 * 1.0), -2.0 * np.sin(2.0)])  # x(0) = (1, 0), ω = 2, t = 1
     steps = np.array([0.1, 0.05, 0.025, 0.0125])
-    errors = [np.abs(rk4_interval(f, 0.0, 1.0, np.array([1.0, 0.0]), h) - exact).max() for h in steps]
+    errors = [
+        np.abs(rk4_interval(f, 0.0, 1.0, np.array([1.0, 0.0]), h) - exact).max() for h in steps
+    ]
     slope = np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert 3.8 < slope < 4.2
 
@@ -27,7 +29,9 @@ def test_rk4_order_on_scara_plant():
     def rhs(t, x):
         return np.concatenate((x[4:], plant.acceleration(t, x[:4], x[4:], torque)))
 
-    ref = solve_ivp(rhs, (0, 1.0), np.concatenate((q0, dq0)), method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
+    ref = solve_ivp(
+        rhs, (0, 1.0), np.concatenate((q0, dq0)), method="DOP853", rtol=1e-13, atol=1e-13
+    ).y[:, -1]
     steps = np.array([0.04, 0.02, 0.01, 0.005])
     errors = []
     for h in steps:

@@ -21,13 +21,20 @@ def rotor_loop(rotor, observer, duration=3.0):
     law = ComputedTorque.create(rotor, 16.0, 6.0)
     plant = RigidBodyPlant(rotor, ConstantTorque((TAU_D,)))
     ref = Step.create([0.0], [0.2], [0.5])
-    return simulate_continuous(plant, DisturbanceCompensated(law, observer), ref, SimulationSettings(duration=duration, control_period=1e-2))
+    return simulate_continuous(
+        plant,
+        DisturbanceCompensated(law, observer),
+        ref,
+        SimulationSettings(duration=duration, control_period=1e-2),
+    )
 
 
 def test_eq8_error_decays_exponentially(rotor):
     """L = αM⁻¹, p = αq̇ without coupling: Δτ_d(t) = exp(−α t / m) τ_d (eq. 8, M constant)."""
     alpha = 0.5
-    obs = NonlinearObserver(rotor, lambda q, dq: alpha * np.linalg.inv(rotor.mass_matrix(q)), lambda q, dq: alpha * dq)
+    obs = NonlinearObserver(
+        rotor, lambda q, dq: alpha * np.linalg.inv(rotor.mass_matrix(q)), lambda q, dq: alpha * dq
+    )
     res = rotor_loop(rotor, obs)
     expected = TAU_D * np.exp(-alpha * res.t / rotor.inertia)
     np.testing.assert_allclose(res.estimation_error[:, 0], expected, atol=1e-7)
@@ -49,18 +56,28 @@ def test_rotor_matches_linear_error_dynamics(rotor, sign):
     plant = RigidBodyPlant(rotor, ConstantTorque((TAU_D,)))
     ref = Step.create([0.0], [0.0], [100.0])  # q_d ≡ 0: e = q
     ctrl = DisturbanceCompensated(law, PaperObserver(rotor, alpha, gamma, sign))  # type: ignore[arg-type]
-    res = simulate_continuous(plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-2))
+    res = simulate_continuous(
+        plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-2)
+    )
     x0 = np.array([0.0, 0.0, TAU_D])
     predicted = np.array([expm(a * t) @ x0 for t in res.t])
     np.testing.assert_allclose(res.q[:, 0], predicted[:, 0], atol=1e-7)
-    np.testing.assert_allclose(res.estimation_error[:, 0], predicted[:, 2], atol=1e-5)  # 3e-5 of τ_d
+    np.testing.assert_allclose(
+        res.estimation_error[:, 0], predicted[:, 2], atol=1e-5
+    )  # 3e-5 of τ_d
 
 
 def test_one_joint_eigenvalues_match_notes():
     # NOTES.md §1: inertia 0.06, K_p = 16, α = γ = 10: +0.15 at K_v = 6, +0.06 at K_v = 12, −3.8 corrected.
-    assert one_joint_spectral_abscissa(0.06, 16, 6, 10, 10, printed=True) == pytest.approx(0.15, abs=0.01)
-    assert one_joint_spectral_abscissa(0.06, 16, 12, 10, 10, printed=True) == pytest.approx(0.06, abs=0.01)
-    assert one_joint_spectral_abscissa(0.06, 16, 6, 10, 10, printed=False) == pytest.approx(-3.8, abs=0.05)
+    assert one_joint_spectral_abscissa(0.06, 16, 6, 10, 10, printed=True) == pytest.approx(
+        0.15, abs=0.01
+    )
+    assert one_joint_spectral_abscissa(0.06, 16, 12, 10, 10, printed=True) == pytest.approx(
+        0.06, abs=0.01
+    )
+    assert one_joint_spectral_abscissa(0.06, 16, 6, 10, 10, printed=False) == pytest.approx(
+        -3.8, abs=0.05
+    )
 
 
 def test_printed_sign_is_unstable_on_one_joint(rotor):
@@ -90,7 +107,14 @@ def test_lyapunov_rate_matches_eq15():
     ctrl = DisturbanceCompensated(law, PaperObserver(model, alpha, gamma))
     plant = RigidBodyPlant(model, ConstantTorque((1.0, -0.5, 2.0, 0.1)))
     ref = Sinusoid.create([0.3, 0.2, 0.05, 0.3], [0.5, 0.3, 0.4, 0.6])
-    res = simulate_continuous(plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-3), rtol=1e-11, atol=1e-12)
+    res = simulate_continuous(
+        plant,
+        ctrl,
+        ref,
+        SimulationSettings(duration=2.0, control_period=1e-3),
+        rtol=1e-11,
+        atol=1e-12,
+    )
     dt = res.t[1] - res.t[0]
     v_dot = np.gradient(res.lyapunov, dt, edge_order=2)
     e, de, dtau = res.position_error, res.dq_d - res.dq, res.estimation_error
@@ -122,7 +146,9 @@ def test_momentum_observer_on_scara_converges():
     tau_d = (1.0, -0.5, 2.0, 0.1)
     plant = RigidBodyPlant(model, ConstantTorque(tau_d))
     ref = Sinusoid.create([0.3, 0.2, 0.05, 0.3], [0.5, 0.3, 0.4, 0.6])
-    res = simulate_continuous(plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-3))
+    res = simulate_continuous(
+        plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-3)
+    )
     np.testing.assert_allclose(res.tau_hat[-1], tau_d, atol=1e-6)
 
 

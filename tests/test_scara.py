@@ -54,7 +54,9 @@ def test_against_pinocchio(pin_scara):
         mass = np.triu(mass) + np.triu(mass, 1).T
         np.testing.assert_allclose(scara.mass_matrix(q), mass, atol=1e-10)
         nle = pin.rnea(model, data, q, dq, np.zeros(4))
-        np.testing.assert_allclose(scara.coriolis_matrix(q, dq) @ dq + scara.gravity(q), nle, atol=1e-10)
+        np.testing.assert_allclose(
+            scara.coriolis_matrix(q, dq) @ dq + scara.gravity(q), nle, atol=1e-10
+        )
         np.testing.assert_allclose(scara.bias_forces(q, dq), nle, atol=1e-10)
         grav = pin.computeGeneralizedGravity(model, data, q)
         np.testing.assert_allclose(scara.gravity(q), grav, atol=1e-10)
@@ -83,7 +85,9 @@ def test_mass_matrix_spd_and_skew_symmetry(form):
         n_mat = mdot - 2 * scara.coriolis_matrix(q, dq)
         skew_residuals.append(np.abs(n_mat + n_mat.T).max())
         # Both forms give the same C q̇ (NOTES.md §3).
-        np.testing.assert_allclose(scara.coriolis_matrix(q, dq) @ dq, Scara().coriolis_matrix(q, dq) @ dq, atol=1e-12)
+        np.testing.assert_allclose(
+            scara.coriolis_matrix(q, dq) @ dq, Scara().coriolis_matrix(q, dq) @ dq, atol=1e-12
+        )
     if form == "christoffel":
         assert max(skew_residuals) < 1e-7
     else:

@@ -7,8 +7,7 @@ import tomllib
 import pytest
 
 from ndob.errors import ConfigError
-from ndob.scenario import build_case, bundled_scenario, load_scenario
-from ndob.scenario import schema
+from ndob.scenario import build_case, bundled_scenario, load_scenario, schema
 
 
 def write(tmp_path, text: str):
@@ -71,7 +70,9 @@ def test_type_and_value_errors(tmp_path):
 
 
 def test_joint_count_mismatch_between_reference_and_model(tmp_path):
-    sc = load_scenario(write(tmp_path, '[reference]\nkind = "square"\namplitude = [0.5, 0.5]\nperiod = 1.0\n'))
+    sc = load_scenario(
+        write(tmp_path, '[reference]\nkind = "square"\namplitude = [0.5, 0.5]\nperiod = 1.0\n')
+    )
     with pytest.raises(ConfigError, match="has 2 joints but the model 'scara' has 4"):
         build_case(sc, "default")
 

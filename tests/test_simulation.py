@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import paper_controller, paper_disturbance, paper_reference
 
+from conftest import paper_controller, paper_disturbance, paper_reference
 from ndob.controllers import ComputedTorque, DisturbanceCompensated, PDGravity
 from ndob.disturbances import ConstantTorque, StepTorque
 from ndob.errors import ConfigError, SimulationDiverged
@@ -31,7 +31,12 @@ def test_steps_land_exactly_on_a_mid_interval_switch(rotor):
     switch = 0.0105  # inside the control interval [0.010, 0.011)
     plant = RigidBodyPlant(rotor, StepTorque(switch, (0.0,), (0.6,)), step=1e-3)
     ctrl = DisturbanceCompensated.without_observer(_ZeroLaw(rotor))  # type: ignore[arg-type]
-    res = simulate(plant, ctrl, Step.create([0.0], [0.0], [1.0]), SimulationSettings(duration=0.05, control_period=1e-3))
+    res = simulate(
+        plant,
+        ctrl,
+        Step.create([0.0], [0.0], [1.0]),
+        SimulationSettings(duration=0.05, control_period=1e-3),
+    )
     acc = 0.6 / rotor.inertia
     after = np.clip(res.t - switch, 0.0, None)
     np.testing.assert_allclose(res.q[:, 0], 0.5 * acc * after**2, atol=1e-13)
@@ -45,7 +50,9 @@ def test_divergence_names_time_and_variable_and_keeps_partial():
     ref = Step.create([0, 0, 0, 0], [0.5, 0.5, 0.1, 0.5], [0.01, 0.01, 0.01, 0.01])
     ctrl = DisturbanceCompensated.without_observer(law)
     with pytest.raises(SimulationDiverged) as info:
-        simulate(plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-3, state_bound=0.3))
+        simulate(
+            plant, ctrl, ref, SimulationSettings(duration=2.0, control_period=1e-3, state_bound=0.3)
+        )
     err = info.value
     assert "q[q" in str(err) and "t = " in str(err)
     assert err.variable.startswith(("q[", "dq["))
@@ -68,7 +75,12 @@ def test_noise_is_deterministic_under_a_seed():
 
 def test_torque_limit_saturates():
     plant = RigidBodyPlant(Scara(), step=1e-3)
-    res = simulate(plant, paper_controller("none"), paper_reference(), SimulationSettings(duration=0.1, torque_limit=5.0))
+    res = simulate(
+        plant,
+        paper_controller("none"),
+        paper_reference(),
+        SimulationSettings(duration=0.1, torque_limit=5.0),
+    )
     assert np.abs(res.tau).max() <= 5.0 + 1e-12
     assert np.isclose(np.abs(res.tau).max(), 5.0)
 
@@ -80,7 +92,9 @@ def test_mismatch_is_recorded_as_disturbance():
     law = PDGravity.create(ctrl_model, 400.0, 40.0)
     ctrl = DisturbanceCompensated.without_observer(law)
     ref = Step.create([0.2, 0.3, 0.05, 0.0], [0.2, 0.3, 0.05, 0.0], [10.0] * 4)
-    res = simulate(RigidBodyPlant(plant_model, step=1e-3), ctrl, ref, SimulationSettings(duration=8.0))
+    res = simulate(
+        RigidBodyPlant(plant_model, step=1e-3), ctrl, ref, SimulationSettings(duration=8.0)
+    )
     # At rest the extra 2 kg weighs 2·9.8 N downward on the prismatic joint, i.e. +19.6 N on
     # τ_d3 in the controller's equation M̂q̈ + Ĉq̇ + Ĝ = τ + τ_d: hand computation.
     np.testing.assert_allclose(res.tau_d[-1], [0.0, 0.0, 19.6, 0.0], atol=1e-4)
@@ -92,14 +106,21 @@ def test_joint_count_mismatch_is_a_clear_error(rotor):
     plant = RigidBodyPlant(Scara())
     law = ComputedTorque.create(rotor, 1.0, 1.0)
     with pytest.raises(ConfigError, match="4 joints but the controller has 1"):
-        simulate(plant, DisturbanceCompensated.without_observer(law), paper_reference(), SimulationSettings(duration=0.01))
+        simulate(
+            plant,
+            DisturbanceCompensated.without_observer(law),
+            paper_reference(),
+            SimulationSettings(duration=0.01),
+        )
 
 
 def test_gains_must_be_spd():
     with pytest.raises(ConfigError, match="positive definite"):
         ComputedTorque.create(Scara(), -1.0, 6.0)
     with pytest.raises(ConfigError, match="symmetric"):
-        ComputedTorque.create(Scara(), np.array([[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), 6.0)
+        ComputedTorque.create(
+            Scara(), np.array([[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), 6.0
+        )
 
 
 def test_bad_settings():
@@ -129,12 +150,21 @@ def test_fixed_step_agrees_with_solve_ivp_on_paper_scenario():
     """
     ctrl = paper_controller()
     settings = SimulationSettings(duration=8.0)
-    a = simulate(RigidBodyPlant(Scara(), paper_disturbance(0.01)), ctrl, paper_reference(), settings)
-    b = simulate(RigidBodyPlant(Scara(), paper_disturbance(0.01), integrator="solve_ivp"), ctrl, paper_reference(), settings)
+    a = simulate(
+        RigidBodyPlant(Scara(), paper_disturbance(0.01)), ctrl, paper_reference(), settings
+    )
+    b = simulate(
+        RigidBodyPlant(Scara(), paper_disturbance(0.01), integrator="solve_ivp"),
+        ctrl,
+        paper_reference(),
+        settings,
+    )
     assert np.abs(a.q - b.q).max() < 1e-7
     assert np.abs(a.tau_hat - b.tau_hat).max() < 1e-5
 
 
 def test_observer_shape_mismatch_is_rejected(rotor):
     with pytest.raises(ConfigError, match="observer has 1 joints"):
-        DisturbanceCompensated(ComputedTorque.create(Scara(), 1.0, 1.0), PaperObserver(rotor, 1.0, 1.0))
+        DisturbanceCompensated(
+            ComputedTorque.create(Scara(), 1.0, 1.0), PaperObserver(rotor, 1.0, 1.0)
+        )

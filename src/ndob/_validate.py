@@ -38,7 +38,9 @@ def as_matrix(value: ArrayLike, n: int, name: str) -> FloatArray:
             raise ShapeError(f"{name} as a diagonal must have {n} entries, got {arr.shape[0]}")
         arr = np.diag(arr)
     if arr.shape != (n, n):
-        raise ShapeError(f"{name} must be a scalar, a length-{n} diagonal or {n}×{n}, got {arr.shape}")
+        raise ShapeError(
+            f"{name} must be a scalar, a length-{n} diagonal or {n}×{n}, got {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ShapeError(f"{name} contains non-finite values")
     return arr

@@ -24,7 +24,9 @@ def _vector(text: str) -> float | list[float]:
     try:
         parts = [float(x) for x in text.replace(",", " ").split()]
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected a number or a comma-separated list, got {text!r}") from exc
+        raise argparse.ArgumentTypeError(
+            f"expected a number or a comma-separated list, got {text!r}"
+        ) from exc
     if not parts:
         raise argparse.ArgumentTypeError("expected a number")
     return parts[0] if len(parts) == 1 else parts
@@ -62,17 +64,25 @@ def _summary(metrics: dict, out: str) -> None:
 def _cmd_check_gains(args: argparse.Namespace) -> int:
     from ndob.controllers.theorem1 import check_theorem1
 
-    report = check_theorem1(args.kp, args.kv, args.alpha, args.gamma, n_joints=args.joints, warn=False)
+    report = check_theorem1(
+        args.kp, args.kv, args.alpha, args.gamma, n_joints=args.joints, warn=False
+    )
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:
         rows = [
             ("K_p symmetric positive definite", report.kp_spd),
             ("K_v symmetric positive definite", report.kv_spd),
-            (f"K_v > gamma I (min eig {report.min_eig_kv_minus_gamma:.4g})", report.kv_greater_than_gamma),
+            (
+                f"K_v > gamma I (min eig {report.min_eig_kv_minus_gamma:.4g})",
+                report.kv_greater_than_gamma,
+            ),
             ("alpha > 0", report.alpha_positive),
             ("gamma > 0", report.gamma_positive),
-            (f"K_p + gamma K_v - gamma^2 I > 0 (min eig {report.min_eig_lyapunov_matrix:.4g})", report.lyapunov_positive_definite),
+            (
+                f"K_p + gamma K_v - gamma^2 I > 0 (min eig {report.min_eig_lyapunov_matrix:.4g})",
+                report.lyapunov_positive_definite,
+            ),
         ]
         for text, ok in rows:
             print(f"  [{'ok' if ok else 'FAIL'}] {text}")
@@ -102,7 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    rep = sub.add_parser("reproduce", help="run the paper's SCARA study and write figures and a report")
+    rep = sub.add_parser(
+        "reproduce", help="run the paper's SCARA study and write figures and a report"
+    )
     rep.add_argument("--out", default="out/paper", help="output directory (default: out/paper)")
     rep.add_argument("--quiet", action="store_true", help="no progress messages")
     rep.set_defaults(func=_cmd_reproduce)
@@ -114,24 +126,49 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
 
     gains = sub.add_parser("check-gains", help="report which of Theorem 1's conditions hold")
-    gains.add_argument("--kp", type=_vector, required=True, help="K_p: a number (times I) or a diagonal, e.g. 16 or 16,16,20")
+    gains.add_argument(
+        "--kp",
+        type=_vector,
+        required=True,
+        help="K_p: a number (times I) or a diagonal, e.g. 16 or 16,16,20",
+    )
     gains.add_argument("--kv", type=_vector, required=True, help="K_v: a number or a diagonal")
-    gains.add_argument("--alpha", type=float, required=True, help="observer gain alpha of L = alpha M^-1")
+    gains.add_argument(
+        "--alpha", type=float, required=True, help="observer gain alpha of L = alpha M^-1"
+    )
     gains.add_argument("--gamma", type=float, required=True, help="coupling gain gamma")
-    gains.add_argument("--joints", type=int, default=None, help="number of joints when the gains are scalars")
+    gains.add_argument(
+        "--joints", type=int, default=None, help="number of joints when the gains are scalars"
+    )
     gains.add_argument("--json", action="store_true", help="print the report as JSON")
     gains.set_defaults(func=_cmd_check_gains)
 
     mod = sub.add_parser("models", help="list the bundled robot models")
     mod.set_defaults(func=_cmd_models)
 
-    sweep = sub.add_parser("sweep", help="Monte Carlo or grid sweep declared in a scenario's [sweep]")
+    sweep = sub.add_parser(
+        "sweep", help="Monte Carlo or grid sweep declared in a scenario's [sweep]"
+    )
     sweep.add_argument("scenario", help="scenario TOML file with a [sweep] section")
-    sweep.add_argument("--out", default=None, help="output directory (default: out/<scenario name>_sweep)")
-    sweep.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
-    sweep.add_argument("--dask-local", type=int, default=None, metavar="N", help="start a local Dask cluster with N workers")
-    sweep.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    sweep.add_argument("--samples", type=int, default=None, help="override the number of Monte Carlo samples")
+    sweep.add_argument(
+        "--out", default=None, help="output directory (default: out/<scenario name>_sweep)"
+    )
+    sweep.add_argument(
+        "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
+    )
+    sweep.add_argument(
+        "--dask-local",
+        type=int,
+        default=None,
+        metavar="N",
+        help="start a local Dask cluster with N workers",
+    )
+    sweep.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: all cores)"
+    )
+    sweep.add_argument(
+        "--samples", type=int, default=None, help="override the number of Monte Carlo samples"
+    )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(func=_cmd_sweep)
     return parser

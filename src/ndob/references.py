@@ -65,7 +65,11 @@ class SquareWave:
     @classmethod
     def create(cls, amplitude: ArrayLike, period: ArrayLike, offset: ArrayLike = 0.0) -> SquareWave:
         n = np.size(amplitude)
-        obj = cls(_frozen(amplitude, n, "amplitude"), _frozen(period, n, "period"), _frozen(offset, n, "offset"))
+        obj = cls(
+            _frozen(amplitude, n, "amplitude"),
+            _frozen(period, n, "period"),
+            _frozen(offset, n, "offset"),
+        )
         _positive(obj.period, "square-wave period")
         return obj
 
@@ -82,7 +86,9 @@ class SquareWave:
         first |= np.isclose(phase, period, rtol=0.0, atol=1e-12 * period)
         sign = np.where(first, 1.0, -1.0)
         zeros = np.zeros(self.n_joints)
-        return ReferenceSample(np.asarray(self.offset) + sign * np.asarray(self.amplitude), zeros, zeros.copy())
+        return ReferenceSample(
+            np.asarray(self.offset) + sign * np.asarray(self.amplitude), zeros, zeros.copy()
+        )
 
     def breakpoints(self, t_end: float) -> tuple[float, ...]:
         edges: set[float] = set()
@@ -105,7 +111,9 @@ class Step:
     @classmethod
     def create(cls, initial: ArrayLike, final: ArrayLike, time: ArrayLike) -> Step:
         n = np.size(final)
-        return cls(_frozen(initial, n, "initial"), _frozen(final, n, "final"), _frozen(time, n, "time"))
+        return cls(
+            _frozen(initial, n, "initial"), _frozen(final, n, "final"), _frozen(time, n, "time")
+        )
 
     @property
     def n_joints(self) -> int:
@@ -131,7 +139,11 @@ class Sinusoid:
 
     @classmethod
     def create(
-        cls, amplitude: ArrayLike, frequency: ArrayLike, phase: ArrayLike = 0.0, offset: ArrayLike = 0.0
+        cls,
+        amplitude: ArrayLike,
+        frequency: ArrayLike,
+        phase: ArrayLike = 0.0,
+        offset: ArrayLike = 0.0,
     ) -> Sinusoid:
         n = np.size(amplitude)
         return cls(
@@ -150,7 +162,9 @@ class Sinusoid:
         arg = w * t + np.asarray(self.phase)
         amp = np.asarray(self.amplitude)
         return ReferenceSample(
-            np.asarray(self.offset) + amp * np.sin(arg), amp * w * np.cos(arg), -amp * w * w * np.sin(arg)
+            np.asarray(self.offset) + amp * np.sin(arg),
+            amp * w * np.cos(arg),
+            -amp * w * w * np.sin(arg),
         )
 
     def breakpoints(self, t_end: float) -> tuple[float, ...]:
@@ -172,11 +186,15 @@ class Quintic:
     duration: float
 
     @classmethod
-    def create(cls, start: ArrayLike, goal: ArrayLike, t_start: float = 0.0, duration: float = 1.0) -> Quintic:
+    def create(
+        cls, start: ArrayLike, goal: ArrayLike, t_start: float = 0.0, duration: float = 1.0
+    ) -> Quintic:
         n = np.size(goal)
         if not duration > 0:
             raise ConfigError(f"quintic duration must be positive, got {duration}")
-        return cls(_frozen(start, n, "start"), _frozen(goal, n, "goal"), float(t_start), float(duration))
+        return cls(
+            _frozen(start, n, "start"), _frozen(goal, n, "goal"), float(t_start), float(duration)
+        )
 
     @property
     def n_joints(self) -> int:

@@ -103,9 +103,7 @@ class SimulationResult:
         meta = json.loads((base / f"{stem}.json").read_text())
         frame = pd.read_csv(base / f"{stem}.csv", index_col="t")
         names = tuple(meta["joint_names"])
-        arrays = {
-            name: frame[[f"{name}[{j}]" for j in names]].to_numpy() for name in SERIES
-        }
+        arrays = {name: frame[[f"{name}[{j}]" for j in names]].to_numpy() for name in SERIES}
         return cls(
             t=frame.index.to_numpy(dtype=float),
             lyapunov=frame["lyapunov"].to_numpy(dtype=float),

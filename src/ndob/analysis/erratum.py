@@ -16,7 +16,9 @@ import numpy as np
 from ndob._validate import FloatArray
 
 
-def one_joint_matrix(inertia: float, kp: float, kv: float, alpha: float, gamma: float, printed: bool) -> FloatArray:
+def one_joint_matrix(
+    inertia: float, kp: float, kv: float, alpha: float, gamma: float, printed: bool
+) -> FloatArray:
     """The 3×3 closed-loop matrix A above."""
     c = 1.0 if printed else -1.0
     m = inertia
@@ -29,6 +31,10 @@ def one_joint_matrix(inertia: float, kp: float, kv: float, alpha: float, gamma: 
     )
 
 
-def one_joint_spectral_abscissa(inertia: float, kp: float, kv: float, alpha: float, gamma: float, printed: bool) -> float:
+def one_joint_spectral_abscissa(
+    inertia: float, kp: float, kv: float, alpha: float, gamma: float, printed: bool
+) -> float:
     """max Re λ(A): positive means the one-joint loop is unstable."""
-    return float(np.linalg.eigvals(one_joint_matrix(inertia, kp, kv, alpha, gamma, printed)).real.max())
+    return float(
+        np.linalg.eigvals(one_joint_matrix(inertia, kp, kv, alpha, gamma, printed)).real.max()
+    )

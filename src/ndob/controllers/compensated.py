@@ -60,7 +60,9 @@ class DisturbanceCompensated:
     def derivative(self, state: FloatArray, sample: Sample, torque: FloatArray) -> FloatArray:
         return self.observer.derivative(state, sample, torque)
 
-    def update(self, state: FloatArray, sample: Sample, torque: FloatArray, dt: float) -> FloatArray:
+    def update(
+        self, state: FloatArray, sample: Sample, torque: FloatArray, dt: float
+    ) -> FloatArray:
         """One forward-Euler step of the observer over a control period dt (documented choice).
 
         Forward Euler keeps the update explicit and cheap. It is stable while every eigenvalue

@@ -48,7 +48,9 @@ class ComputedTorque:
 
     def torque(self, sample: Sample) -> FloatArray:
         command = sample.ddq_d + self.kv @ sample.velocity_error + self.kp @ sample.position_error
-        return self.model.mass_matrix(sample.q) @ command + self.model.bias_forces(sample.q, sample.dq)
+        return self.model.mass_matrix(sample.q) @ command + self.model.bias_forces(
+            sample.q, sample.dq
+        )
 
 
 @dataclass(frozen=True)

@@ -72,7 +72,12 @@ class Theorem1Report:
 
 
 def check_theorem1(
-    kp: ArrayLike, kv: ArrayLike, alpha: float, gamma: float, n_joints: int | None = None, warn: bool = True
+    kp: ArrayLike,
+    kv: ArrayLike,
+    alpha: float,
+    gamma: float,
+    n_joints: int | None = None,
+    warn: bool = True,
 ) -> Theorem1Report:
     """Report which of Theorem 1's conditions hold; warn (do not refuse) when any fails.
 
@@ -94,7 +99,9 @@ def check_theorem1(
         kv_greater_than_gamma=bool(np.allclose(kv_m, kv_m.T) and min_kv_g > 0),
         alpha_positive=bool(alpha > 0),
         gamma_positive=bool(gamma > 0),
-        lyapunov_positive_definite=bool(np.allclose(kp_m, kp_m.T) and np.allclose(kv_m, kv_m.T) and min_lyap > 0),
+        lyapunov_positive_definite=bool(
+            np.allclose(kp_m, kp_m.T) and np.allclose(kv_m, kv_m.T) and min_lyap > 0
+        ),
         min_eig_kv_minus_gamma=min_kv_g,
         min_eig_lyapunov_matrix=min_lyap,
     )

@@ -32,7 +32,9 @@ PAPER_STRIBECK_VELOCITY = (0.19, 0.15, 0.03, 0.03)
 def _nonneg(value: ArrayLike, name: str) -> tuple[float, ...]:
     arr = np.atleast_1d(np.asarray(value, dtype=float))
     if arr.ndim != 1 or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ConfigError(f"friction {name} must be a list of finite non-negative numbers, got {value!r}")
+        raise ConfigError(
+            f"friction {name} must be a list of finite non-negative numbers, got {value!r}"
+        )
     return tuple(float(x) for x in arr)
 
 
@@ -63,7 +65,9 @@ class StribeckFriction:
         if min(checked["stribeck_velocity"]) <= 0:
             raise ConfigError("friction stribeck_velocity must be positive")
         if self.smooth_epsilon is not None and not self.smooth_epsilon > 0:
-            raise ConfigError(f"friction smooth_epsilon must be positive, got {self.smooth_epsilon}")
+            raise ConfigError(
+                f"friction smooth_epsilon must be positive, got {self.smooth_epsilon}"
+            )
         for k, v in checked.items():
             object.__setattr__(self, k, v)
         object.__setattr__(self, "_c", np.array(checked["coulomb"]))

@@ -30,8 +30,14 @@ class EndEffectorWrench:
 
     def __post_init__(self) -> None:
         times = tuple(float(t) for t in self.times)
-        if not times or times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:], strict=False)):
-            raise ConfigError(f"wrench schedule times must start at 0 and increase, got {list(times)}")
+        if (
+            not times
+            or times[0] != 0.0
+            or any(b <= a for a, b in zip(times, times[1:], strict=False))
+        ):
+            raise ConfigError(
+                f"wrench schedule times must start at 0 and increase, got {list(times)}"
+            )
         if len(self.wrenches) != len(times):
             raise ConfigError(
                 f"wrench schedule has {len(times)} times but {len(self.wrenches)} wrenches"
@@ -49,7 +55,9 @@ class EndEffectorWrench:
         object.__setattr__(self, "_table", np.array(rows))
 
     @classmethod
-    def payload(cls, weights: tuple[float, ...], switch_times: tuple[float, ...] = ()) -> EndEffectorWrench:
+    def payload(
+        cls, weights: tuple[float, ...], switch_times: tuple[float, ...] = ()
+    ) -> EndEffectorWrench:
         """A downward force (−z in the base frame) of `weights[k]` newtons from each switch.
 
         `EndEffectorWrench.payload((10.0, 5.0), (7.0,))` is the paper's payload.

@@ -72,7 +72,9 @@ def simulate_compiled(
     """
     lowered = lower(plant, controller, reference, settings, initial_position, initial_velocity)
     if isinstance(lowered, Unsupported):
-        raise ConfigError(f"the compiled path does not support this configuration: {lowered.reason}")
+        raise ConfigError(
+            f"the compiled path does not support this configuration: {lowered.reason}"
+        )
     record, count, code, joint, value = run_lowered(lowered)
     n, period = lowered.n_joints, settings.control_period
     rec = _Recorder(0, n)

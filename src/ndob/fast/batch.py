@@ -123,7 +123,9 @@ def _noise(batch: StackedLoops, lo: int, hi: int) -> np.ndarray:
     return out
 
 
-def run_batch_arrays(items: StackedLoops | Sequence[Item], threads: int | None = None) -> BatchMetrics:
+def run_batch_arrays(
+    items: StackedLoops | Sequence[Item], threads: int | None = None
+) -> BatchMetrics:
     """Metrics of every sample as arrays (see `BatchMetrics`); `threads` numba threads.
 
     `threads=None` uses numba's current setting (all cores unless changed); the previous
@@ -159,6 +161,8 @@ def run_batch_arrays(items: StackedLoops | Sequence[Item], threads: int | None =
     return BatchMetrics(diverged=status[:, 1] != L.OK, recorded=status[:, 0], **per_metric)
 
 
-def run_batch(items: StackedLoops | Sequence[Item], threads: int | None = None) -> list[dict[str, object]]:
+def run_batch(
+    items: StackedLoops | Sequence[Item], threads: int | None = None
+) -> list[dict[str, object]]:
     """Metric dicts, one per sample, in order (see `BatchMetrics.to_dicts`)."""
     return run_batch_arrays(items, threads).to_dicts()

@@ -35,7 +35,6 @@ from ndob.fast.layout import (
     OK,
     S_PERIOD,
     V_DQ,
-    V_DQD,
     V_HAT,
     V_Q,
     V_QD,
@@ -158,7 +157,9 @@ def run_sample(ints, floats, q0, dq0, noise, out):  # type: ignore[no-untyped-de
 def run_many(ints, floats, q0, dq0, noise, metrics, status, values):  # type: ignore[no-untyped-def]
     """Samples s in parallel: metrics[s] (N_METRICS × n), status[s] = (count, code, joint)."""
     for s in prange(ints.shape[0]):
-        count, code, joint, value = run_sample(ints[s], floats[s], q0[s], dq0[s], noise[s], metrics[s])
+        count, code, joint, value = run_sample(
+            ints[s], floats[s], q0[s], dq0[s], noise[s], metrics[s]
+        )
         status[s, 0] = count
         status[s, 1] = code
         status[s, 2] = joint

@@ -210,7 +210,9 @@ def observer_estimate(ints, floats, blk, model, qm, dqm, state, t1, mat, out):  
 
 
 @njit(cache=True)
-def observer_derivative(ints, floats, blk, model, qm, dqm, ddq, qd, dqd, tau, state, t1, t2, mat, pivots, out):  # type: ignore[no-untyped-def]
+def observer_derivative(
+    ints, floats, blk, model, qm, dqm, ddq, qd, dqd, tau, state, t1, t2, mat, pivots, out
+):  # type: ignore[no-untyped-def]
     """out ← ẋ(x, sample, τ); t1, t2 scratch vectors."""
     kind = ints[blk]
     n = qm.shape[0]

@@ -126,5 +126,11 @@ BAD_DQ = 2
 BAD_STATE = 3
 
 # Metric rows of the batch kernel's output (samples × N_METRICS × n).
-METRICS = ("rms_error", "max_error", "steady_state_error", "disturbance_rms_error", "control_effort")
+METRICS = (
+    "rms_error",
+    "max_error",
+    "steady_state_error",
+    "disturbance_rms_error",
+    "control_effort",
+)
 N_METRICS = 5

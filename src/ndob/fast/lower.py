@@ -116,7 +116,9 @@ def _model(spec: _Spec, model: object, n: int, role: str) -> int:
         flag = 1.0 if model.gravity_in_plane else 0.0
         arrays = (model.inertias, model._l, model._mu, model._w)
         return spec.i(L.MODEL_PLANAR, spec.f((flag, model.g), *arrays), L.CORIOLIS_CHRISTOFFEL)
-    raise _Reject(f"the {role} model {type(model).__name__} has no compiled form (Scara, PlanarArm only)")
+    raise _Reject(
+        f"the {role} model {type(model).__name__} has no compiled form (Scara, PlanarArm only)"
+    )
 
 
 def _terms(disturbance: object) -> list[object]:
@@ -133,9 +135,13 @@ def _disturbance(spec: _Spec, disturbance: object, n: int) -> int:
         kind = type(term)
         if kind is dist.StribeckFriction:
             eps = term.smooth_epsilon
-            arrays = [_per_joint(a, n, "friction") for a in (term.coulomb, term.static, term.viscous)]
+            arrays = [
+                _per_joint(a, n, "friction") for a in (term.coulomb, term.static, term.viscous)
+            ]
             inv = _per_joint(term._inv_vs2, n, "friction")  # type: ignore[attr-defined]
-            rows.append((L.DIST_FRICTION, spec.f((eps or 0.0,), *arrays, inv), 0 if eps is None else 1))
+            rows.append(
+                (L.DIST_FRICTION, spec.f((eps or 0.0,), *arrays, inv), 0 if eps is None else 1)
+            )
         elif kind is dist.EndEffectorWrench:
             table = term._table  # type: ignore[attr-defined]
             rows.append((L.DIST_WRENCH, spec.f(term.times, table), len(term.times)))
@@ -198,7 +204,9 @@ def check_joint_counts(plant: object, controller: DisturbanceCompensated, refere
     n = plant.model.n_joints  # type: ignore[attr-defined]
     for label, count in (("controller", controller.n_joints), ("reference", reference.n_joints)):  # type: ignore[attr-defined]
         if count != n:
-            raise ConfigError(f"the plant has {n} joints but the {label} has {count}; make them agree")
+            raise ConfigError(
+                f"the plant has {n} joints but the {label} has {count}; make them agree"
+            )
     return int(n)
 
 
@@ -257,8 +265,16 @@ def lower(
     for slot, value in header.items():
         spec.ints[slot] = int(value)
     ref0 = reference.evaluate(0.0)  # type: ignore[attr-defined]
-    q0 = ref0.position.copy() if initial_position is None else as_vector(initial_position, n, "initial position")
-    dq0 = np.zeros(n) if initial_velocity is None else as_vector(initial_velocity, n, "initial velocity")
+    q0 = (
+        ref0.position.copy()
+        if initial_position is None
+        else as_vector(initial_position, n, "initial position")
+    )
+    dq0 = (
+        np.zeros(n)
+        if initial_velocity is None
+        else as_vector(initial_velocity, n, "initial velocity")
+    )
     return LoweredLoop(
         ints=np.array(spec.ints, dtype=np.int64),
         floats=np.array(spec.floats, dtype=float),

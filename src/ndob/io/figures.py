@@ -17,11 +17,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
-from ndob.models.base import JointKind, joint_units  # noqa: E402
-from ndob.results import SimulationResult  # noqa: E402
+from ndob.models.base import JointKind, joint_units
+from ndob.results import SimulationResult
 
 STYLES = ("-", "--", "-.", ":")
 
@@ -35,16 +35,26 @@ def _units(result: SimulationResult, j: int) -> tuple[str, str]:
     return joint_units(JointKind(result.joint_kinds[j]))
 
 
-def joint_positions_figure(results: Mapping[str, SimulationResult], labels: Mapping[str, str] | None = None) -> Figure:
+def joint_positions_figure(
+    results: Mapping[str, SimulationResult], labels: Mapping[str, str] | None = None
+) -> Figure:
     """q_d and q of each case per joint (Fig. 2)."""
     first = next(iter(results.values()))
     rows, cols = _grid(first.n_joints)
-    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 2.6 * rows), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(5.2 * cols, 2.6 * rows), sharex=True, squeeze=False
+    )
     for j in range(first.n_joints):
         ax = axes[j // cols][j % cols]
         ax.plot(first.t, first.q_d[:, j], color="black", lw=1.0, label="reference")
         for i, (name, res) in enumerate(results.items()):
-            ax.plot(res.t, res.q[:, j], ls=STYLES[i % len(STYLES)], lw=1.2, label=(labels or {}).get(name, name))
+            ax.plot(
+                res.t,
+                res.q[:, j],
+                ls=STYLES[i % len(STYLES)],
+                lw=1.2,
+                label=(labels or {}).get(name, name),
+            )
         unit = _units(first, j)[0]
         ax.set_ylabel(f"{first.joint_names[j]} [{unit}]")
         ax.grid(alpha=0.3)
@@ -61,7 +71,9 @@ def joint_positions_figure(results: Mapping[str, SimulationResult], labels: Mapp
 def disturbance_figure(result: SimulationResult, title: str = "Disturbance tracking") -> Figure:
     """True τ_d and estimated τ̂_d per joint (Fig. 3)."""
     rows, cols = _grid(result.n_joints)
-    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 2.6 * rows), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(5.2 * cols, 2.6 * rows), sharex=True, squeeze=False
+    )
     for j in range(result.n_joints):
         ax = axes[j // cols][j % cols]
         ax.plot(result.t, result.tau_d[:, j], color="black", lw=1.0, label="true $\\tau_d$")

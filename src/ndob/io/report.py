@@ -18,13 +18,17 @@ def _fmt(x: float | None) -> str:
     return f"{x:.3g}"
 
 
-def _table(metrics: dict[str, Any], joints: tuple[str, ...], key: str, labels: dict[str, str]) -> list[str]:
+def _table(
+    metrics: dict[str, Any], joints: tuple[str, ...], key: str, labels: dict[str, str]
+) -> list[str]:
     lines = ["| case | " + " | ".join(joints) + " |", "|---|" + "---|" * len(joints)]
     for name, m in metrics["cases"].items():
         if key not in m:
             continue
         flag = " (diverged)" if m["diverged"] else ""
-        lines.append(f"| {labels.get(name, name)}{flag} | " + " | ".join(_fmt(v) for v in m[key]) + " |")
+        lines.append(
+            f"| {labels.get(name, name)}{flag} | " + " | ".join(_fmt(v) for v in m[key]) + " |"
+        )
     return lines
 
 
@@ -48,13 +52,21 @@ def _theorem1(metrics: dict[str, Any]) -> list[str]:
     if not metrics["theorem1"]:
         return [*lines, "No case uses the paper's observer.", ""]
     for name, rep in metrics["theorem1"].items():
-        lines.append(f"- `{name}`: K_p = {rep['kp']}, K_v = {rep['kv']}, α = {rep['alpha']}, γ = {rep['gamma']}.")
+        lines.append(
+            f"- `{name}`: K_p = {rep['kp']}, K_v = {rep['kv']}, α = {rep['alpha']}, γ = {rep['gamma']}."
+        )
         checks = [
             ("K_p symmetric positive definite", rep["kp_spd"]),
             ("K_v symmetric positive definite", rep["kv_spd"]),
-            (f"K_v > γI (λ_min(K_v − γI) = {_fmt(rep['min_eig_kv_minus_gamma'])})", rep["kv_greater_than_gamma"]),
+            (
+                f"K_v > γI (λ_min(K_v − γI) = {_fmt(rep['min_eig_kv_minus_gamma'])})",
+                rep["kv_greater_than_gamma"],
+            ),
             ("α > 0", rep["alpha_positive"]),
-            (f"K_p + γK_v − γ²I > 0, so V is positive definite (λ_min = {_fmt(rep['min_eig_lyapunov_matrix'])})", rep["lyapunov_positive_definite"]),
+            (
+                f"K_p + γK_v − γ²I > 0, so V is positive definite (λ_min = {_fmt(rep['min_eig_lyapunov_matrix'])})",
+                rep["lyapunov_positive_definite"],
+            ),
         ]
         lines += [f"  - {'holds' if ok else '**fails**'}: {text}" for text, ok in checks]
     lines += [
@@ -67,10 +79,18 @@ def _theorem1(metrics: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _erratum(scenario: dict[str, Any], metrics: dict[str, Any], joints: tuple[str, ...]) -> list[str]:
+def _erratum(
+    scenario: dict[str, Any], metrics: dict[str, Any], joints: tuple[str, ...]
+) -> list[str]:
     cases = scenario["cases"]
-    printed = [k for k, c in cases.items() if c["observer"] == "paper" and c["coupling_sign"] == "printed"]
-    corrected = [k for k, c in cases.items() if c["observer"] == "paper" and c["coupling_sign"] == "corrected"]
+    printed = [
+        k for k, c in cases.items() if c["observer"] == "paper" and c["coupling_sign"] == "printed"
+    ]
+    corrected = [
+        k
+        for k, c in cases.items()
+        if c["observer"] == "paper" and c["coupling_sign"] == "corrected"
+    ]
     if not printed or not corrected:
         return []
     p, c = printed[0], corrected[0]
@@ -85,7 +105,7 @@ def _erratum(scenario: dict[str, Any], metrics: dict[str, Any], joints: tuple[st
         "ż = −Lz + L(Cq̇ + G − τ − p) − M⁻¹(q)(Δq̇ + γΔq); then V̇ is exactly (15). With the "
         "sign as printed the cross terms add up instead (−2sᵀM⁻¹Δτ_d, s = Δq̇ + γΔq) and the "
         "loop can be unstable. ndob uses the corrected sign by default; "
-        "`coupling_sign = \"printed\"` reproduces the paper's equation.",
+        '`coupling_sign = "printed"` reproduces the paper\'s equation.',
         "",
         "Evidence from this run:",
         "",
@@ -107,8 +127,12 @@ def _erratum(scenario: dict[str, Any], metrics: dict[str, Any], joints: tuple[st
     case = cases[p]
     kp, kv = scenario["controller"]["kp"], scenario["controller"]["kv"]
     if isinstance(kp, int | float) and isinstance(kv, int | float):
-        sa_p = one_joint_spectral_abscissa(0.06, float(kp), float(kv), case["alpha"], case["gamma"], True)
-        sa_c = one_joint_spectral_abscissa(0.06, float(kp), float(kv), case["alpha"], case["gamma"], False)
+        sa_p = one_joint_spectral_abscissa(
+            0.06, float(kp), float(kv), case["alpha"], case["gamma"], True
+        )
+        sa_c = one_joint_spectral_abscissa(
+            0.06, float(kp), float(kv), case["alpha"], case["gamma"], False
+        )
         lines.append(
             f"- One joint of inertia 0.06 kg·m² (the size of p5) with these gains: the largest "
             f"real part of the closed-loop eigenvalues is {sa_p:+.3f} s⁻¹ with the printed sign "
@@ -129,7 +153,10 @@ def write_report(
     first = next(iter(results.values()))
     joints = first.joint_names
     sim = scenario["simulation"]
-    units = ", ".join(f"{j} [{'rad' if k == 'revolute' else 'm'}]" for j, k in zip(joints, first.joint_kinds, strict=True))
+    units = ", ".join(
+        f"{j} [{'rad' if k == 'revolute' else 'm'}]"
+        for j, k in zip(joints, first.joint_kinds, strict=True)
+    )
     lines = [
         f"# {scenario['scenario']['name']}",
         "",

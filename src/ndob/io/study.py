@@ -71,9 +71,20 @@ def theorem1_for(scenario: dict[str, Any]) -> dict[str, Any]:
             continue
         kp = case["kp"] if case["kp"] != [] else ctrl["kp"]
         kv = case["kv"] if case["kv"] != [] else ctrl["kv"]
-        n = len(scenario["reference"].get("amplitude") or scenario["reference"].get("goal") or scenario["reference"].get("final") or [0])
+        n = len(
+            scenario["reference"].get("amplitude")
+            or scenario["reference"].get("goal")
+            or scenario["reference"].get("final")
+            or [0]
+        )
         report = check_theorem1(kp, kv, case["alpha"], case["gamma"], n_joints=n, warn=False)
-        out[name] = {"kp": kp, "kv": kv, "alpha": case["alpha"], "gamma": case["gamma"], **report.to_dict()}
+        out[name] = {
+            "kp": kp,
+            "kv": kv,
+            "alpha": case["alpha"],
+            "gamma": case["gamma"],
+            **report.to_dict(),
+        }
     return out
 
 
@@ -103,7 +114,11 @@ def run_study(scenario: dict[str, Any], out_dir: str | Path, quiet: bool = False
         (out / "metrics.json").write_text(json.dumps(_clean(metrics), indent=2))
         if not quiet:
             state = "DIVERGED: " + str(result.error) if result.diverged else "ok"
-            print(f"      {name}: {state} ({time.perf_counter() - start:.2f} s, {result.metadata.get('path')} path)", file=sys.stderr, flush=True)
+            print(
+                f"      {name}: {state} ({time.perf_counter() - start:.2f} s, {result.metadata.get('path')} path)",
+                file=sys.stderr,
+                flush=True,
+            )
     labels = {k: c["label"] or k for k, c in scenario["cases"].items()}
     figures = {}
     # Fig. 2 compares the reference with and without the observer, as in the paper; the
@@ -113,10 +128,18 @@ def run_study(scenario: dict[str, Any], out_dir: str | Path, quiet: bool = False
         for k, r in results.items()
         if not r.diverged and scenario["cases"][k].get("coupling_sign") != "printed"
     } or results
-    figures["fig2"] = save_figure(joint_positions_figure(plotted, labels), out, "fig2_joint_positions")
-    observed = [k for k in results if scenario["cases"][k]["observer"] != "none" and not results[k].diverged]
+    figures["fig2"] = save_figure(
+        joint_positions_figure(plotted, labels), out, "fig2_joint_positions"
+    )
+    observed = [
+        k for k in results if scenario["cases"][k]["observer"] != "none" and not results[k].diverged
+    ]
     if observed:
         main = observed[0]
-        figures["fig3"] = save_figure(disturbance_figure(results[main], f"Disturbance tracking ({labels[main]})"), out, "fig3_disturbances")
+        figures["fig3"] = save_figure(
+            disturbance_figure(results[main], f"Disturbance tracking ({labels[main]})"),
+            out,
+            "fig3_disturbances",
+        )
     write_report(out / "report.md", scenario, metrics, results, labels)
     return metrics

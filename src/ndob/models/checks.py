@@ -30,7 +30,9 @@ def random_state(model: Manipulator, rng: np.random.Generator) -> tuple[FloatArr
     return rng.uniform(-span, span), rng.uniform(-2.0, 2.0, n)
 
 
-def mass_matrix_rate(model: Manipulator, q: FloatArray, dq: FloatArray, h: float = 1e-6) -> FloatArray:
+def mass_matrix_rate(
+    model: Manipulator, q: FloatArray, dq: FloatArray, h: float = 1e-6
+) -> FloatArray:
     """Ṁ = dM/dt along q̇ by a central difference."""
     return (model.mass_matrix(q + h * dq) - model.mass_matrix(q - h * dq)) / (2 * h)
 
@@ -62,7 +64,9 @@ def check_model(
             "jacobian": (jac.shape, (6, n)),
             "tool_pose": (pose.shape, (4, 4)),
         }
-        bad = [f"{k} has shape {got}, expected {exp}" for k, (got, exp) in shapes.items() if got != exp]
+        bad = [
+            f"{k} has shape {got}, expected {exp}" for k, (got, exp) in shapes.items() if got != exp
+        ]
         if bad:
             return ModelCheck(False, tuple(problems + bad), worst)
         for label, arr in (("M", mass), ("C", cor), ("G", grav), ("J", jac), ("pose", pose)):

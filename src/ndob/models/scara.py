@@ -99,7 +99,9 @@ class Scara:
         else:
             pv = as_vector(self.parameters, 5, "SCARA parameters p1..p5")
             if pv[3] <= 0 or pv[4] <= 0 or pv[2] <= pv[4] or pv[0] - pv[1] <= 0:
-                raise ModelError(f"SCARA parameters {pv.tolist()} give a mass matrix that is not positive definite")
+                raise ModelError(
+                    f"SCARA parameters {pv.tolist()} give a mass matrix that is not positive definite"
+                )
             object.__setattr__(self, "parameters", tuple(float(x) for x in pv))
         object.__setattr__(self, "_p", self.parameters or c.parameters())
 

@@ -144,4 +144,5 @@ class PaperObserver:
         bias = self.model.bias_forces(sample.q, sample.dq)
         # −L z + L(Cq̇ + G − τ − p) ∓ M⁻¹ s = M⁻¹ [α (Cq̇ + G − τ − α q̇ − z) ∓ s], one solve.
         rhs = self.alpha * (bias - torque - self.alpha * sample.dq - state) + sign * s
-        return np.linalg.solve(self.model.mass_matrix(sample.q), rhs)
+        out: FloatArray = np.linalg.solve(self.model.mass_matrix(sample.q), rhs)  # type: ignore[assignment]
+        return out

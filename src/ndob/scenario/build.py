@@ -24,7 +24,13 @@ from ndob.disturbances import (
 from ndob.disturbances.base import total
 from ndob.errors import ConfigError
 from ndob.models.base import Manipulator
-from ndob.observers import AccelerationObserver, MomentumObserver, NoObserver, Observer, PaperObserver
+from ndob.observers import (
+    AccelerationObserver,
+    MomentumObserver,
+    NoObserver,
+    Observer,
+    PaperObserver,
+)
 from ndob.references import Quintic, Reference, Sinusoid, SquareWave, Step
 from ndob.results import SimulationResult
 from ndob.simulation.dispatch import run_closed_loop
@@ -54,14 +60,22 @@ def build_model(section: dict[str, Any], base_dir: str, where: str) -> Manipulat
     """The robot model of a [plant] or [controller] section, mismatch applied."""
     from ndob import models
 
+    model: Manipulator
+
     if section["urdf"]:
-        model = models.from_urdf(_resolve(base_dir, section["urdf"]), tool_frame=section["tool_frame"] or None)
+        model = models.from_urdf(
+            _resolve(base_dir, section["urdf"]), tool_frame=section["tool_frame"] or None
+        )
     elif section["mjcf"]:
-        model = models.from_mjcf(_resolve(base_dir, section["mjcf"]), tool_frame=section["tool_frame"] or None)
+        model = models.from_mjcf(
+            _resolve(base_dir, section["mjcf"]), tool_frame=section["tool_frame"] or None
+        )
     else:
         model = models.load(section["model"])
     mass, inertia = section["mass_scale"], section["inertia_scale"]
-    if np.any(np.asarray(mass, dtype=float) != 1.0) or np.any(np.asarray(inertia, dtype=float) != 1.0):
+    if np.any(np.asarray(mass, dtype=float) != 1.0) or np.any(
+        np.asarray(inertia, dtype=float) != 1.0
+    ):
         model = models.scaled(model, mass, inertia)
     if section["payload_mass"]:
         model = models.with_payload(model, float(section["payload_mass"]))
@@ -71,18 +85,37 @@ def build_model(section: dict[str, Any], base_dir: str, where: str) -> Manipulat
 def build_reference(spec: dict[str, Any]) -> Reference:
     kind = spec["kind"]
     if kind == "square":
-        return SquareWave.create(spec["amplitude"], _broadcast(spec["period"], spec["amplitude"]), _broadcast(spec["offset"], spec["amplitude"]))
+        return SquareWave.create(
+            spec["amplitude"],
+            _broadcast(spec["period"], spec["amplitude"]),
+            _broadcast(spec["offset"], spec["amplitude"]),
+        )
     if kind == "step":
-        return Step.create(_broadcast(spec["initial"], spec["final"]), spec["final"], _broadcast(spec["time"], spec["final"]))
+        return Step.create(
+            _broadcast(spec["initial"], spec["final"]),
+            spec["final"],
+            _broadcast(spec["time"], spec["final"]),
+        )
     if kind == "sinusoid":
         a = spec["amplitude"]
-        return Sinusoid.create(a, _broadcast(spec["frequency"], a), _broadcast(spec["phase"], a), _broadcast(spec["offset"], a))
-    return Quintic.create(_broadcast(spec["start"], spec["goal"]), spec["goal"], spec["t_start"], spec["duration"])
+        return Sinusoid.create(
+            a,
+            _broadcast(spec["frequency"], a),
+            _broadcast(spec["phase"], a),
+            _broadcast(spec["offset"], a),
+        )
+    return Quintic.create(
+        _broadcast(spec["start"], spec["goal"]), spec["goal"], spec["t_start"], spec["duration"]
+    )
 
 
 def _broadcast(value: Any, like: Any) -> Any:
     n = np.size(like)
-    return np.broadcast_to(np.asarray(value, dtype=float), (n,)).tolist() if np.ndim(value) == 0 else value
+    return (
+        np.broadcast_to(np.asarray(value, dtype=float), (n,)).tolist()
+        if np.ndim(value) == 0
+        else value
+    )
 
 
 def build_disturbance(terms: list[dict[str, Any]], model: Manipulator) -> Disturbance:
@@ -93,21 +126,35 @@ def build_disturbance(terms: list[dict[str, Any]], model: Manipulator) -> Distur
         where = f"[[disturbance]] #{i + 1} ({kind})"
         if kind == "stribeck":
             eps = spec["smooth_epsilon"] or None
-            vec = {k: _broadcast(spec[k], np.zeros(n)) for k in ("coulomb", "static", "viscous", "stribeck_velocity")}
+            vec = {
+                k: _broadcast(spec[k], np.zeros(n))
+                for k in ("coulomb", "static", "viscous", "stribeck_velocity")
+            }
             term: Disturbance = StribeckFriction(smooth_epsilon=eps, **vec)
             if term.n_joints != n:  # type: ignore[attr-defined]
                 raise ConfigError(f"{where}: has {term.n_joints} joints, the plant has {n}")  # type: ignore[attr-defined]
         elif kind == "payload":
             term = EndEffectorWrench.payload(tuple(spec["weights"]), tuple(spec["switch_times"]))
         elif kind == "wrench":
-            term = EndEffectorWrench(tuple(spec["times"]), tuple(tuple(w) for w in spec["wrenches"]))
+            term = EndEffectorWrench(
+                tuple(spec["times"]), tuple(tuple(w) for w in spec["wrenches"])
+            )
         elif kind == "constant":
             term = ConstantTorque(tuple(_broadcast(spec["value"], np.zeros(n))))
         elif kind == "step":
-            term = StepTorque(float(spec["time"]), tuple(_broadcast(spec["before"], np.zeros(n))), tuple(_broadcast(spec["after"], np.zeros(n))))
+            term = StepTorque(
+                float(spec["time"]),
+                tuple(_broadcast(spec["before"], np.zeros(n))),
+                tuple(_broadcast(spec["after"], np.zeros(n))),
+            )
         elif kind == "sinusoid":
             z = np.zeros(n)
-            term = SinusoidalTorque(*(tuple(_broadcast(spec[k], z)) for k in ("amplitude", "frequency", "phase", "offset")))
+            term = SinusoidalTorque(
+                *(
+                    tuple(_broadcast(spec[k], z))
+                    for k in ("amplitude", "frequency", "phase", "offset")
+                )
+            )
         else:  # declared_friction: what the URDF/MJCF declares
             declared = getattr(model, "declared_friction", None)
             if declared is None:
@@ -122,7 +169,9 @@ def build_observer(case: dict[str, Any], model: Manipulator) -> Observer:
     if kind == "none":
         return NoObserver(model.n_joints)
     if kind == "paper":
-        return PaperObserver(model, float(case["alpha"]), float(case["gamma"]), case["coupling_sign"])
+        return PaperObserver(
+            model, float(case["alpha"]), float(case["gamma"]), case["coupling_sign"]
+        )
     if kind == "acceleration":
         return AccelerationObserver.create(model, case["gain"])
     return MomentumObserver.create(model, case["gain"])
@@ -131,7 +180,9 @@ def build_observer(case: dict[str, Any], model: Manipulator) -> Observer:
 def build_case(scenario: dict[str, Any], name: str) -> Case:
     """The plant, controller, reference and settings of case `name`."""
     if name not in scenario["cases"]:
-        raise ConfigError(f"{scenario['source']}: no case {name!r}; cases are {', '.join(scenario['cases'])}")
+        raise ConfigError(
+            f"{scenario['source']}: no case {name!r}; cases are {', '.join(scenario['cases'])}"
+        )
     case = scenario["cases"][name]
     base = scenario.get("base_dir", ".")
     sim, noise = scenario["simulation"], scenario["noise"]
@@ -164,13 +215,21 @@ def build_case(scenario: dict[str, Any], name: str) -> Case:
         duration=sim["duration"],
         control_period=sim["control_period"],
         noise=SensorNoise(noise["position_std"], noise["velocity_std"], int(noise["seed"])),
-        torque_limit=None if limit == [] else (tuple(limit) if isinstance(limit, list) else float(limit)),
+        torque_limit=None
+        if limit == []
+        else (tuple(limit) if isinstance(limit, list) else float(limit)),
         state_bound=sim["state_bound"],
     )
     return Case(name, plant, controller, reference, settings, sim["mode"], sim["path"])
 
 
-def build_plant(section: dict[str, Any], model: Manipulator, disturbance: Disturbance, sim: dict[str, Any], base: str) -> Plant:
+def build_plant(
+    section: dict[str, Any],
+    model: Manipulator,
+    disturbance: Disturbance,
+    sim: dict[str, Any],
+    base: str,
+) -> Plant:
     if section["backend"] == "mujoco":
         from ndob.simulation.mujoco_plant import MujocoPlant
 
@@ -179,7 +238,7 @@ def build_plant(section: dict[str, Any], model: Manipulator, disturbance: Distur
         return MujocoPlant.from_mjcf(
             _resolve(base, section["mjcf"]),
             disturbance=disturbance,
-            tool=section["tool_frame"] or None,
+            tool_site_or_body=section["tool_frame"] or None,
             timestep=section["timestep"] or sim["plant_step"],
             friction=section["friction"],
         )
@@ -193,7 +252,15 @@ def run_case(scenario: dict[str, Any], name: str) -> SimulationResult:
     case = build_case(scenario, name)
     meta = {"scenario": scenario["scenario"]["name"], "case": name, "source": scenario["source"]}
     try:
-        return run_closed_loop(case.plant, case.controller, case.reference, case.settings, case.mode, case.path, meta)  # type: ignore[arg-type]
+        return run_closed_loop(
+            case.plant,
+            case.controller,
+            case.reference,
+            case.settings,
+            case.mode,  # type: ignore[arg-type]
+            case.path,  # type: ignore[arg-type]
+            meta,
+        )
     except SimulationDiverged as exc:
         partial: SimulationResult = exc.partial
         return partial

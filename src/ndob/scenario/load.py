@@ -10,7 +10,17 @@ from typing import Any
 from ndob.errors import ConfigError
 from ndob.scenario import schema
 
-SECTIONS = ("scenario", "simulation", "noise", "plant", "controller", "reference", "disturbance", "cases", "sweep")
+SECTIONS = (
+    "scenario",
+    "simulation",
+    "noise",
+    "plant",
+    "controller",
+    "reference",
+    "disturbance",
+    "cases",
+    "sweep",
+)
 
 
 def _check_value(where: str, key: str, value: Any, default: Any) -> Any:
@@ -60,7 +70,9 @@ def fill(where: str, given: dict[str, Any], spec: dict[str, Any]) -> dict[str, A
     return out
 
 
-def _kind(where: str, table: dict[str, Any], key: str, options: dict[str, Any], default: str | None = None) -> dict[str, Any]:
+def _kind(
+    where: str, table: dict[str, Any], key: str, options: dict[str, Any], default: str | None = None
+) -> dict[str, Any]:
     if not isinstance(table, dict):
         raise ConfigError(f"{where} must be a table, got {table!r}")
     kind = table.get(key, default)
@@ -73,7 +85,9 @@ def validate(raw: dict[str, Any], source: str = "<scenario>") -> dict[str, Any]:
     """Check a parsed scenario and return it with every default filled in."""
     unknown = sorted(set(raw) - set(SECTIONS))
     if unknown:
-        raise ConfigError(f"{source}: unknown section '{unknown[0]}'; allowed sections are {', '.join(SECTIONS)}")
+        raise ConfigError(
+            f"{source}: unknown section '{unknown[0]}'; allowed sections are {', '.join(SECTIONS)}"
+        )
     out: dict[str, Any] = {"source": source}
     for section in ("scenario", "simulation", "noise", "plant", "controller"):
         out[section] = fill(f"{source} [{section}]", raw.get(section, {}), schema.allowed(section))
@@ -97,7 +111,9 @@ def validate(raw: dict[str, Any], source: str = "<scenario>") -> dict[str, Any]:
             raise ConfigError(f"{where} must be a table")
         observer = case.get("observer", "paper")
         if observer not in schema.OBSERVERS:
-            raise ConfigError(f"{where}: observer = {observer!r} is not one of {', '.join(schema.OBSERVERS)}")
+            raise ConfigError(
+                f"{where}: observer = {observer!r} is not one of {', '.join(schema.OBSERVERS)}"
+            )
         out["cases"][name] = fill(where, case, {**schema.OBSERVERS[observer], **schema.CASE_EXTRA})
     if "sweep" in raw:
         out["sweep"] = fill(f"{source} [sweep]", raw["sweep"], schema.SWEEP)
@@ -107,9 +123,15 @@ def validate(raw: dict[str, Any], source: str = "<scenario>") -> dict[str, Any]:
 
 def _cross_checks(sc: dict[str, Any], source: str) -> None:
     sim = sc["simulation"]
-    for key, options in (("integrator", ("rk4", "solve_ivp")), ("mode", ("sampled", "continuous")), ("path", ("auto", "python", "compiled"))):
+    for key, options in (
+        ("integrator", ("rk4", "solve_ivp")),
+        ("mode", ("sampled", "continuous")),
+        ("path", ("auto", "python", "compiled")),
+    ):
         if sim[key] not in options:
-            raise ConfigError(f"{source} [simulation]: {key} = {sim[key]!r} is not one of {', '.join(options)}")
+            raise ConfigError(
+                f"{source} [simulation]: {key} = {sim[key]!r} is not one of {', '.join(options)}"
+            )
     for key in ("duration", "control_period", "plant_step", "state_bound"):
         if not sim[key] > 0:
             raise ConfigError(f"{source} [simulation]: {key} must be positive, got {sim[key]}")
@@ -125,7 +147,9 @@ def _cross_checks(sc: dict[str, Any], source: str) -> None:
             raise ConfigError(f"{source} [{section}]: backend = {backend!r} is not supported")
     law = sc["controller"]["law"]
     if law not in ("computed_torque", "pd_gravity"):
-        raise ConfigError(f"{source} [controller]: law = {law!r} is not one of computed_torque, pd_gravity")
+        raise ConfigError(
+            f"{source} [controller]: law = {law!r} is not one of computed_torque, pd_gravity"
+        )
 
 
 def load_scenario(path: str | Path) -> dict[str, Any]:

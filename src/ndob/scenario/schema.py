@@ -21,7 +21,7 @@ from typing import Any
 Number = (int, float)
 
 #: None marks "no default, required".
-SIMULATION = {
+SIMULATION: dict[str, Any] = {
     "duration": 20.0,
     "control_period": 1e-3,
     "plant_step": 2.5e-4,
@@ -31,8 +31,8 @@ SIMULATION = {
     "state_bound": 1e4,
     "torque_limit": [],
 }
-NOISE = {"position_std": 0.0, "velocity_std": 0.0, "seed": 0}
-ROBOT = {
+NOISE: dict[str, Any] = {"position_std": 0.0, "velocity_std": 0.0, "seed": 0}
+ROBOT: dict[str, Any] = {
     "model": "scara",
     "urdf": "",
     "mjcf": "",
@@ -44,15 +44,21 @@ ROBOT = {
     "friction": "ndob",
     "timestep": 0.0,
 }
-CONTROLLER_EXTRA = {"law": "computed_torque", "kp": 16.0, "kv": 6.0}
+CONTROLLER_EXTRA: dict[str, Any] = {"law": "computed_torque", "kp": 16.0, "kv": 6.0}
 
-REFERENCES = {
+REFERENCES: dict[str, dict[str, Any]] = {
     "square": {"kind": "square", "amplitude": None, "period": None, "offset": 0.0},
     "step": {"kind": "step", "initial": 0.0, "final": None, "time": None},
-    "sinusoid": {"kind": "sinusoid", "amplitude": None, "frequency": None, "phase": 0.0, "offset": 0.0},
+    "sinusoid": {
+        "kind": "sinusoid",
+        "amplitude": None,
+        "frequency": None,
+        "phase": 0.0,
+        "offset": 0.0,
+    },
     "quintic": {"kind": "quintic", "start": None, "goal": None, "t_start": 0.0, "duration": None},
 }
-DISTURBANCES = {
+DISTURBANCES: dict[str, dict[str, Any]] = {
     "stribeck": {
         "kind": "stribeck",
         "coulomb": None,
@@ -65,17 +71,23 @@ DISTURBANCES = {
     "wrench": {"kind": "wrench", "times": None, "wrenches": None},
     "constant": {"kind": "constant", "value": None},
     "step": {"kind": "step", "time": None, "before": None, "after": None},
-    "sinusoid": {"kind": "sinusoid", "amplitude": None, "frequency": None, "phase": 0.0, "offset": 0.0},
+    "sinusoid": {
+        "kind": "sinusoid",
+        "amplitude": None,
+        "frequency": None,
+        "phase": 0.0,
+        "offset": 0.0,
+    },
     "declared_friction": {"kind": "declared_friction"},
 }
-OBSERVERS = {
+OBSERVERS: dict[str, dict[str, Any]] = {
     "none": {"observer": "none"},
     "paper": {"observer": "paper", "alpha": 10.0, "gamma": 10.0, "coupling_sign": "corrected"},
     "acceleration": {"observer": "acceleration", "gain": 10.0},
     "momentum": {"observer": "momentum", "gain": 10.0},
 }
-CASE_EXTRA = {"label": "", "kp": [], "kv": []}
-SWEEP = {
+CASE_EXTRA: dict[str, Any] = {"label": "", "kp": [], "kv": []}
+SWEEP: dict[str, Any] = {
     "samples": 0,
     "seed": 0,
     "cases": [],

@@ -15,6 +15,6 @@ __all__ = [
     "simulate",
 ]
 
-from ndob.simulation.continuous import simulate_continuous  # noqa: E402
+from ndob.simulation.continuous import simulate_continuous
 
 __all__ += ["simulate_continuous"]

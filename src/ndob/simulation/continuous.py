@@ -42,7 +42,9 @@ def simulate_continuous(
     if controller.n_joints != n or reference.n_joints != n:
         raise ConfigError("plant, controller and reference must have the same number of joints")
     if settings.noise.enabled or settings.torque_limit is not None:
-        raise ConfigError("the continuous-time mode has no sensor noise or saturation; turn them off")
+        raise ConfigError(
+            "the continuous-time mode has no sensor noise or saturation; turn them off"
+        )
     exact_disturbance = same_model(plant, controller)
 
     def sample_at(t: float, x: FloatArray, ddq: FloatArray) -> Sample:
@@ -66,7 +68,9 @@ def simulate_continuous(
     first = Sample(0.0, q0, dq0, np.zeros(n), ref0.position, ref0.velocity, ref0.acceleration)
     x = np.concatenate((q0, dq0, controller.initial_state(first)))
     grid = np.arange(settings.n_samples + 1) * settings.control_period
-    breaks = sorted({*plant.breakpoints(settings.duration), *reference.breakpoints(settings.duration)})
+    breaks = sorted(
+        {*plant.breakpoints(settings.duration), *reference.breakpoints(settings.duration)}
+    )
     edges = [0.0, *[b for b in breaks if 0.0 < b < settings.duration], settings.duration]
     rec = _Recorder(len(grid), n)
     failure = None
@@ -85,15 +89,39 @@ def simulate_continuous(
             tau_d = plant.disturbance_torque(float(t), q, dq)
             if not exact_disturbance:
                 ddq = plant.acceleration(float(t), q, dq, tau)
-                tau_d = controller.model.mass_matrix(q) @ ddq + controller.model.bias_forces(q, dq) - tau
+                tau_d = (
+                    controller.model.mass_matrix(q) @ ddq
+                    + controller.model.bias_forces(q, dq)
+                    - tau
+                )
             ref = reference.evaluate(float(t))
-            rec.record(float(t), q=q, dq=dq, q_d=ref.position, dq_d=ref.velocity, tau=tau, tau_d=tau_d, tau_hat=estimate)
+            rec.record(
+                float(t),
+                q=q,
+                dq=dq,
+                q_d=ref.position,
+                dq_d=ref.velocity,
+                tau=tau,
+                tau_d=tau_d,
+                tau_hat=estimate,
+            )
         x = sol.y[:, -1]
         if not np.all(np.isfinite(x)) or np.abs(x[: 2 * n]).max() > settings.state_bound:
             failure = f"state left the bound {settings.state_bound:g} by t = {b:.6g} s"
             break
-    meta = {"mode": "continuous", "rtol": rtol, "atol": atol, "ivp_method": method, **(metadata or {})}
+    meta = {
+        "mode": "continuous",
+        "rtol": rtol,
+        "atol": atol,
+        "ivp_method": method,
+        **(metadata or {}),
+    }
     result = _assemble(rec, plant, controller, settings, meta, failure)
     if failure is not None:
-        raise SimulationDiverged(f"simulation diverged: {failure}", time=float(rec.t[max(rec.count - 1, 0)]), variable="state", partial=result)
+        raise SimulationDiverged(
+            f"simulation diverged: {failure}",
+            time=float(rec.t[max(rec.count - 1, 0)]),
+            variable="state",
+            partial=result,
+        )
     return result

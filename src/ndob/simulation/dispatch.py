@@ -25,7 +25,11 @@ Path = Literal["auto", "python", "compiled"]
 
 
 def choose_path(
-    plant: Plant, controller: DisturbanceCompensated, reference: Reference, settings: SimulationSettings, path: Path
+    plant: Plant,
+    controller: DisturbanceCompensated,
+    reference: Reference,
+    settings: SimulationSettings,
+    path: Path,
 ) -> tuple[str, str]:
     """("compiled" | "python", reason)."""
     if path == "python":

@@ -47,7 +47,9 @@ class _Recorder:
 
     def __init__(self, count: int, n: int) -> None:
         self.t = np.zeros(count)
-        self.arrays = {k: np.zeros((count, n)) for k in ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")}
+        self.arrays = {
+            k: np.zeros((count, n)) for k in ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")
+        }
         self.count = 0
 
     def record(self, t: float, **values: FloatArray) -> None:
@@ -58,7 +60,9 @@ class _Recorder:
         self.count += 1
 
 
-def _check(t: float, q: FloatArray, dq: FloatArray, state: FloatArray, bound: float, names: tuple[str, ...]) -> str | None:
+def _check(
+    t: float, q: FloatArray, dq: FloatArray, state: FloatArray, bound: float, names: tuple[str, ...]
+) -> str | None:
     for label, values in (("q", q), ("dq", dq)):
         bad = np.flatnonzero(~np.isfinite(values) | (np.abs(values) > bound))
         if bad.size:
@@ -87,12 +91,18 @@ def simulate(
     n = model.n_joints
     for label, count in (("controller", controller.n_joints), ("reference", reference.n_joints)):
         if count != n:
-            raise ConfigError(f"the plant has {n} joints but the {label} has {count}; make them agree")
+            raise ConfigError(
+                f"the plant has {n} joints but the {label} has {count}; make them agree"
+            )
     period = settings.control_period
     steps = settings.n_samples
     if hasattr(plant, "prepare"):
         plant.prepare(settings.duration)
-    limit = None if settings.torque_limit is None else as_vector(settings.torque_limit, n, "torque_limit")
+    limit = (
+        None
+        if settings.torque_limit is None
+        else as_vector(settings.torque_limit, n, "torque_limit")
+    )
     rng = np.random.default_rng(settings.noise.seed)
     pos_std = as_vector(settings.noise.position_std, n, "position noise std")
     vel_std = as_vector(settings.noise.velocity_std, n, "velocity noise std")
@@ -100,8 +110,16 @@ def simulate(
     exact_disturbance = same_model(plant, controller)
 
     ref0 = reference.evaluate(0.0)
-    q = ref0.position.copy() if initial_position is None else as_vector(initial_position, n, "initial position")
-    dq = np.zeros(n) if initial_velocity is None else as_vector(initial_velocity, n, "initial velocity")
+    q = (
+        ref0.position.copy()
+        if initial_position is None
+        else as_vector(initial_position, n, "initial position")
+    )
+    dq = (
+        np.zeros(n)
+        if initial_velocity is None
+        else as_vector(initial_velocity, n, "initial velocity")
+    )
     rec = _Recorder(steps + 1, n)
     names = model.joint_names
     dq_prev: FloatArray | None = None
@@ -127,8 +145,19 @@ def simulate(
         if not exact_disturbance:
             # What the controller's model cannot see: τ_d,eff = M̂ q̈ + Ĉq̇ + Ĝ − τ.
             ddq = plant.acceleration(t, q, dq, tau)
-            tau_d = controller.model.mass_matrix(q) @ ddq + controller.model.bias_forces(q, dq) - tau
-        rec.record(t, q=q, dq=dq, q_d=ref.position, dq_d=ref.velocity, tau=tau, tau_d=tau_d, tau_hat=out.disturbance_estimate)
+            tau_d = (
+                controller.model.mass_matrix(q) @ ddq + controller.model.bias_forces(q, dq) - tau
+            )
+        rec.record(
+            t,
+            q=q,
+            dq=dq,
+            q_d=ref.position,
+            dq_d=ref.velocity,
+            tau=tau,
+            tau_d=tau_d,
+            tau_hat=out.disturbance_estimate,
+        )
         if k == steps:
             break
         state = controller.update(state, sample, tau, period)
@@ -163,7 +192,12 @@ def _assemble(
     law, observer = controller.law, controller.observer
     if isinstance(observer, PaperObserver) and isinstance(law, ComputedTorque):
         v_series = lyapunov(
-            a["q_d"] - a["q"], a["dq_d"] - a["dq"], a["tau_d"] - a["tau_hat"], law.kp, law.kv, observer.gamma
+            a["q_d"] - a["q"],
+            a["dq_d"] - a["dq"],
+            a["tau_d"] - a["tau_hat"],
+            law.kp,
+            law.kv,
+            observer.gamma,
         )
     model = plant.model
     meta: dict[str, object] = {
@@ -173,7 +207,11 @@ def _assemble(
         "observer": type(observer).__name__,
         "control_period": settings.control_period,
         "duration": settings.duration,
-        "noise": {"position_std": settings.noise.position_std, "velocity_std": settings.noise.velocity_std, "seed": settings.noise.seed},
+        "noise": {
+            "position_std": settings.noise.position_std,
+            "velocity_std": settings.noise.velocity_std,
+            "seed": settings.noise.seed,
+        },
         "torque_limit": settings.torque_limit,
         "mode": "sampled",
     }

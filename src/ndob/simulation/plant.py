@@ -36,7 +36,9 @@ class Plant(Protocol):
         self, t0: float, t1: float, q: FloatArray, dq: FloatArray, torque: FloatArray
     ) -> tuple[FloatArray, FloatArray]: ...
 
-    def acceleration(self, t: float, q: FloatArray, dq: FloatArray, torque: FloatArray) -> FloatArray: ...
+    def acceleration(
+        self, t: float, q: FloatArray, dq: FloatArray, torque: FloatArray
+    ) -> FloatArray: ...
 
     def disturbance_torque(self, t: float, q: FloatArray, dq: FloatArray) -> FloatArray: ...
 
@@ -79,10 +81,15 @@ class RigidBodyPlant:
     def disturbance_torque(self, t: float, q: FloatArray, dq: FloatArray) -> FloatArray:
         return self.disturbance.torque(t, q, dq, self.model)
 
-    def acceleration(self, t: float, q: FloatArray, dq: FloatArray, torque: FloatArray) -> FloatArray:
+    def acceleration(
+        self, t: float, q: FloatArray, dq: FloatArray, torque: FloatArray
+    ) -> FloatArray:
         """q̈ = M⁻¹(q) (τ + τ_d − C q̇ − G)."""
-        forces = torque + self.disturbance.torque(t, q, dq, self.model) - self.model.bias_forces(q, dq)
-        return np.linalg.solve(self.model.mass_matrix(q), forces)
+        forces = (
+            torque + self.disturbance.torque(t, q, dq, self.model) - self.model.bias_forces(q, dq)
+        )
+        out: FloatArray = np.linalg.solve(self.model.mass_matrix(q), forces)  # type: ignore[assignment]
+        return out
 
     def advance(
         self, t0: float, t1: float, q: FloatArray, dq: FloatArray, torque: FloatArray
@@ -108,7 +115,9 @@ class RigidBodyPlant:
             if self.integrator == "rk4":
                 x = rk4_interval(segment_rhs, a, b, x, self.step)
             else:
-                sol = solve_ivp(segment_rhs, (a, b), x, method=self.ivp_method, rtol=self.rtol, atol=self.atol)
+                sol = solve_ivp(
+                    segment_rhs, (a, b), x, method=self.ivp_method, rtol=self.rtol, atol=self.atol
+                )
                 x = sol.y[:, -1]
         return x[:n], x[n:]
 
