@@ -164,7 +164,8 @@ class MujocoPlant:
     - `contacts`: keep MuJoCo's contact model (off by default: eq. 1 has no contacts).
 
     Every control period must be an integer number of timesteps (a `ConfigError` otherwise);
-    a breakpoint inside a period is landed on with one shortened step.
+    a breakpoint inside a period is landed on with one shortened step. The plant owns two
+    `MjData` workspaces: give each thread its own plant (pickled copies are independent).
     """
 
     mj_model: mujoco.MjModel = field(repr=False)

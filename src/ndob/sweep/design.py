@@ -1,0 +1,355 @@
+"""The `[sweep]` design of a scenario: what varies, how, and how many samples.
+
+    [sweep]
+    samples = 200                 # Monte Carlo draws (per grid point when there is a grid)
+    seed = 2024                   # root of SeedSequence(seed).spawn(N)
+    cases = ["ctc", "dob"]        # [] = every case of the scenario
+    keep_timeseries = [0, 1, 2]   # samples whose full time series are written
+    chunk_size = 10               # samples per task and per Parquet part file
+
+    [sweep.parameters]            # Monte Carlo: one distribution per parameter path
+    "plant.mass_scale"      = { dist = "uniform", low = 0.8, high = 1.2, size = 4 }
+    "disturbance.0.coulomb" = { dist = "uniform", low = 0.8, high = 1.2, scale = true }
+    "cases.dob.alpha"       = { dist = "loguniform", low = 2.0, high = 50.0 }
+    "noise.seed"            = { dist = "integers", low = 0, high = 1000000 }
+
+    [sweep.grid]                  # full factorial over lists of values
+    "controller.kp" = [9.0, 16.0, 25.0]
+    "cases.dob.gamma" = [2.0, 5.0, 10.0]
+
+**Parameter paths** address the validated scenario dict: `SECTION.KEY` for `simulation`,
+`noise`, `plant`, `controller` and `reference`; `disturbance.INDEX.KEY` for the INDEX-th
+(from 0) `[[disturbance]]` table; `cases.NAME.KEY` for one case. `kind` and `observer`
+cannot be swept (declare separate cases instead).
+
+**Distributions** (keys of a parameter entry): `uniform(low, high)`, `normal(mean, std)`,
+`loguniform(low, high)` (log-uniform, 0 < low < high) and `integers(low, high)` (high
+exclusive; for seeds). Without `size` one scalar is drawn and replaces the value (a
+scalar broadcasts over joints wherever the scenario accepts one). With `size = k`, k
+*independent* draws replace it with a list. With `scale = true` the draw is a *factor* on the
+nominal value: without `size` one factor shared by the whole vector, with `size` one
+factor per element. The table stores what was drawn: columns `PATH` (scalar), `PATH[i]`
+(per element) and `PATH:scale` / `PATH:scale[i]` (factors).
+
+**Samples.** With a grid of P points and `samples = S` (S = 0 counts as 1 without
+distributions) there are N = S·P samples; sample i takes grid point i mod P, so raising S
+appends samples without changing the first ones. Its draws come from the generator of
+`SeedSequence(seed).spawn(N)[i]`, in the order the parameters are written.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ndob.errors import ConfigError
+
+DISTRIBUTIONS = {
+    "uniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "loguniform": ("low", "high"),
+    "integers": ("low", "high"),
+}
+ENTRY_KEYS = ("dist", "low", "high", "mean", "std", "size", "scale")
+SECTIONS = ("simulation", "noise", "plant", "controller", "reference")
+FROZEN_KEYS = ("kind", "observer")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One Monte Carlo parameter: `dist(a, b)` drawn `size` times (None: a scalar)."""
+
+    path: str
+    dist: str
+    a: float
+    b: float
+    size: int | None = None
+    scale: bool = False
+
+    def draw(self, rng: np.random.Generator) -> Any:
+        """A scalar, or a list of `size` independent draws."""
+        shape = () if self.size is None else (self.size,)
+        if self.dist == "uniform":
+            out = rng.uniform(self.a, self.b, shape)
+        elif self.dist == "normal":
+            out = rng.normal(self.a, self.b, shape)
+        elif self.dist == "loguniform":
+            out = np.exp(rng.uniform(math.log(self.a), math.log(self.b), shape))
+        else:
+            out = rng.integers(int(self.a), int(self.b), shape)
+        return out.tolist() if self.size is not None else out.item()
+
+    def columns(self) -> list[str]:
+        """Table column names of what is drawn (see module docs)."""
+        stem = f"{self.path}:scale" if self.scale else self.path
+        return [stem] if self.size is None else [f"{stem}[{k}]" for k in range(self.size)]
+
+    def to_dict(self) -> dict[str, Any]:
+        names = DISTRIBUTIONS[self.dist]
+        out: dict[str, Any] = {"dist": self.dist, names[0]: self.a, names[1]: self.b}
+        if self.size is not None:
+            out["size"] = self.size
+        if self.scale:
+            out["scale"] = True
+        return out
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    """One grid parameter and its values (each a number, a string or a list)."""
+
+    path: str
+    values: tuple[Any, ...]
+
+    def columns(self) -> list[str]:
+        first = self.values[0]
+        if isinstance(first, list):
+            return [f"{self.path}[{k}]" for k in range(len(first))]
+        return [self.path]
+
+
+@dataclass(frozen=True)
+class Design:
+    """A parsed `[sweep]` section (see module docs)."""
+
+    seed: int
+    draws: int
+    parameters: tuple[Distribution, ...]
+    grid: tuple[GridAxis, ...]
+    cases: tuple[str, ...]
+    keep_timeseries: tuple[int, ...]
+    chunk_size: int
+
+    @property
+    def n_points(self) -> int:
+        """Number of grid points (1 without a grid)."""
+        return math.prod(len(axis.values) for axis in self.grid)
+
+    @property
+    def n_samples(self) -> int:
+        """N = draws × grid points."""
+        return self.draws * self.n_points
+
+    def grid_point(self, i: int) -> dict[str, Any]:
+        """The grid values of sample i (point i mod P, row-major over the axes as written)."""
+        if not self.grid:
+            return {}
+        shape = tuple(len(axis.values) for axis in self.grid)
+        combo = np.unravel_index(i % self.n_points, shape)
+        return {axis.path: axis.values[int(k)] for axis, k in zip(self.grid, combo, strict=True)}
+
+    def parameter_columns(self) -> list[str]:
+        """Table columns of the swept values: grid first, then distributions."""
+        return [c for axis in self.grid for c in axis.columns()] + [
+            c for p in self.parameters for c in p.columns()
+        ]
+
+    def identity(self) -> dict[str, Any]:
+        """What decides every sample's numbers (not the count, not the bookkeeping)."""
+        return {
+            "seed": self.seed,
+            "parameters": {p.path: p.to_dict() for p in self.parameters},
+            "grid": {a.path: list(a.values) for a in self.grid},
+            "cases": list(self.cases),
+        }
+
+
+def fingerprint(scenario: dict[str, Any], design: Design) -> str:
+    """SHA-256 of the scenario (minus its location and `[sweep]`) and the design's identity.
+
+    A resumed sweep must have the same fingerprint; the sample count may differ.
+    """
+    body = {k: v for k, v in scenario.items() if k not in ("source", "base_dir", "sweep")}
+    text = json.dumps({"scenario": body, "design": design.identity()}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, str]:
+    """(the dict holding the value, its key), or a `ConfigError` naming the bad part."""
+    parts = path.split(".")
+    head = parts[0]
+    bad = f"{where}: unknown parameter path {path!r}"
+    if head in SECTIONS and len(parts) == 2:
+        table, key = scenario[head], parts[1]
+        label = f"[{head}]"
+    elif head == "disturbance" and len(parts) == 3:
+        terms = scenario["disturbance"]
+        if not parts[1].isdigit() or int(parts[1]) >= len(terms):
+            raise ConfigError(f"{bad}: the scenario has {len(terms)} [[disturbance]] tables (0-based)")
+        table, key = terms[int(parts[1])], parts[2]
+        label = f"[[disturbance]] {parts[1]} ({table['kind']})"
+    elif head == "cases" and len(parts) == 3:
+        if parts[1] not in scenario["cases"]:
+            raise ConfigError(f"{bad}: no case {parts[1]!r}; cases are {', '.join(scenario['cases'])}")
+        table, key = scenario["cases"][parts[1]], parts[2]
+        label = f"[cases.{parts[1]}]"
+    else:
+        raise ConfigError(
+            f"{bad}; write SECTION.KEY ({', '.join(SECTIONS)}), disturbance.INDEX.KEY or cases.NAME.KEY"
+        )
+    if key not in table:
+        raise ConfigError(f"{bad}: {label} has no key {key!r}; its keys are {', '.join(sorted(table))}")
+    if key in FROZEN_KEYS:
+        raise ConfigError(f"{where}: {path!r} cannot be swept; declare one [cases.NAME] per choice")
+    return table, key
+
+
+def get_path(scenario: dict[str, Any], path: str) -> Any:
+    """The value at `path` (see module docs)."""
+    table, key = split_path(scenario, path, "[sweep]")
+    return table[key]
+
+
+def set_path(scenario: dict[str, Any], path: str, value: Any) -> None:
+    """Set the value at `path` in place."""
+    table, key = split_path(scenario, path, "[sweep]")
+    table[key] = value
+
+
+def _number(where: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(f"{where}: {key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _distribution(scenario: dict[str, Any], path: str, entry: Any) -> Distribution:
+    where = f"[sweep.parameters] {path!r}"
+    if not isinstance(entry, dict):
+        raise ConfigError(f"{where} must be a table like {{dist = \"uniform\", low = 0.8, high = 1.2}}")
+    unknown = sorted(set(entry) - set(ENTRY_KEYS))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; allowed keys are {', '.join(ENTRY_KEYS)}")
+    dist = entry.get("dist")
+    if dist not in DISTRIBUTIONS:
+        raise ConfigError(f"{where}: dist = {dist!r} is not one of {', '.join(DISTRIBUTIONS)}")
+    first, second = DISTRIBUTIONS[dist]
+    extra = sorted(set(entry) - {"dist", "size", "scale", first, second})
+    if extra:
+        raise ConfigError(f"{where}: {dist} takes {first} and {second}, not {extra[0]!r}")
+    for key in (first, second):
+        if key not in entry:
+            raise ConfigError(f"{where}: {dist} needs {key!r}")
+    a, b = _number(where, first, entry[first]), _number(where, second, entry[second])
+    if dist == "normal" and b < 0:
+        raise ConfigError(f"{where}: std must be non-negative, got {b}")
+    if dist != "normal" and not a < b:
+        raise ConfigError(f"{where}: low must be less than high, got low = {a}, high = {b}")
+    if dist == "loguniform" and a <= 0:
+        raise ConfigError(f"{where}: loguniform needs 0 < low, got low = {a}")
+    if dist == "integers" and (a != int(a) or b != int(b)):
+        raise ConfigError(f"{where}: integers needs whole low and high, got {a}, {b}")
+    size = entry.get("size")
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+        raise ConfigError(f"{where}: size must be a positive integer, got {size!r}")
+    scale = entry.get("scale", False)
+    if not isinstance(scale, bool):
+        raise ConfigError(f"{where}: scale must be true or false, got {scale!r}")
+    spec = Distribution(path, dist, a, b, size, scale)
+    nominal = get_path(scenario, path)
+    if isinstance(nominal, str) or (isinstance(nominal, list) and not _numeric(nominal)):
+        raise ConfigError(f"{where}: the value {nominal!r} is not numeric; use [sweep.grid] for it")
+    if scale:
+        if dist == "integers":
+            raise ConfigError(f"{where}: integers cannot be a scale factor")
+        factor = np.ones(size) if size else 1.0
+        try:
+            np.broadcast(np.asarray(nominal, dtype=float), factor)
+        except ValueError:
+            raise ConfigError(
+                f"{where}: {size} factors do not fit the nominal value {nominal!r}"
+            ) from None
+    return spec
+
+
+def _numeric(value: Any) -> bool:
+    if isinstance(value, list):
+        return all(_numeric(v) for v in value)
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _kind(value: Any) -> str | None:
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int | float):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    return "list" if isinstance(value, list) and _numeric(value) else None
+
+
+def _axis(scenario: dict[str, Any], path: str, values: Any) -> GridAxis:
+    where = f"[sweep.grid] {path!r}"
+    get_path(scenario, path)
+    if not isinstance(values, list) or not values:
+        raise ConfigError(f"{where} must be a non-empty list of values, got {values!r}")
+    kinds = {_kind(v) for v in values}
+    if len(kinds) > 1 or None in kinds:
+        raise ConfigError(f"{where}: the values must be all numbers, all strings or all lists")
+    if isinstance(values[0], list) and len({len(v) for v in values}) > 1:
+        raise ConfigError(f"{where}: list values must all have the same length")
+    for value in values:
+        trial = copy.deepcopy(scenario)
+        set_path(trial, path, value)
+        revalidate(trial)
+    return GridAxis(path, tuple(values))
+
+
+def revalidate(scenario: dict[str, Any]) -> dict[str, Any]:
+    """`ndob.scenario.validate` again after values were set (types, ranges, cross checks)."""
+    from ndob.scenario.load import validate
+
+    raw = {k: v for k, v in scenario.items() if k not in ("source", "base_dir")}
+    out = validate(raw, scenario.get("source", "<scenario>"))
+    if "base_dir" in scenario:
+        out["base_dir"] = scenario["base_dir"]
+    return out
+
+
+def parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design:
+    """The `[sweep]` design of a loaded scenario; `samples` overrides `[sweep] samples`."""
+    source = scenario.get("source", "<scenario>")
+    if "sweep" not in scenario:
+        raise ConfigError(f"{source}: no [sweep] section; add one to run a sweep (see ndob.sweep.design)")
+    sweep = scenario["sweep"]
+    where = f"{source} [sweep]"
+    for key in ("seed", "chunk_size", "samples"):
+        if isinstance(sweep[key], bool) or not isinstance(sweep[key], int):
+            raise ConfigError(f"{where}: {key} must be an integer, got {sweep[key]!r}")
+    if sweep["seed"] < 0:
+        raise ConfigError(f"{where}: seed must be non-negative, got {sweep['seed']}")
+    if sweep["chunk_size"] < 1:
+        raise ConfigError(f"{where}: chunk_size must be at least 1, got {sweep['chunk_size']}")
+    parameters = tuple(_distribution(scenario, p, e) for p, e in sweep["parameters"].items())
+    grid = tuple(_axis(scenario, p, v) for p, v in sweep["grid"].items())
+    clash = {p.path for p in parameters} & {a.path for a in grid}
+    if clash:
+        raise ConfigError(f"{where}: {sorted(clash)[0]!r} is both in parameters and in grid")
+    draws = sweep["samples"] if samples is None else samples
+    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 0:
+        raise ConfigError(f"{where}: samples must be a non-negative integer, got {draws!r}")
+    if draws == 0 and (parameters or not grid):
+        raise ConfigError(
+            f"{where}: samples = 0; a Monte Carlo design needs samples >= 1 "
+            "(set [sweep] samples or pass --samples)"
+        )
+    draws = max(draws, 1)
+    cases = tuple(sweep["cases"]) or tuple(scenario["cases"])
+    for name in cases:
+        if name not in scenario["cases"]:
+            raise ConfigError(f"{where}: no case {name!r}; cases are {', '.join(scenario['cases'])}")
+    if len(set(cases)) != len(cases):
+        raise ConfigError(f"{where}: cases lists a case twice: {list(cases)}")
+    design = Design(int(sweep["seed"]), draws, parameters, grid, cases, (), sweep["chunk_size"])
+    keep = sweep["keep_timeseries"]
+    for i in keep:
+        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < design.n_samples:
+            raise ConfigError(
+                f"{where}: keep_timeseries entry {i!r} is not a sample index 0..{design.n_samples - 1}"
+            )
+    return Design(design.seed, draws, parameters, grid, cases, tuple(sorted(set(keep))), design.chunk_size)

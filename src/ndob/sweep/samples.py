@@ -1,0 +1,231 @@
+"""Sample i of a design: its generator, its values, its scenario, its table rows.
+
+Everything here is a pure function of (scenario, design, i), which is what lets any
+sample be rerun alone (`rerun_sample`) and lets any executor run any chunk:
+
+    rng_i = Generator(PCG64(SeedSequence(seed).spawn(N)[i]))
+
+computed directly as `SeedSequence(seed, spawn_key=(i,))` (the same object `spawn`
+returns, without making the N − 1 others).
+
+Rows are evaluated by the compiled batch kernel (`ndob.fast.run_batch`) whenever a case
+has a compiled form and `[simulation] path` is not "python"; otherwise by `run_case` and
+`compute_metrics`. Both give the metrics of `ndob.analysis.metrics` (up to round-off, the
+kernel summing on the fly), and a sample always takes the same route, so a rerun matches
+its row exactly.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ndob.analysis.metrics import compute_metrics
+from ndob.errors import ConfigError, NdobError
+from ndob.results import SimulationResult
+from ndob.scenario.build import build_case, run_case
+from ndob.sweep.design import Design, get_path, parse_design, revalidate, set_path
+
+METRICS = ("rms_error", "max_error", "steady_state_error", "disturbance_rms_error", "control_effort")
+Row = dict[str, Any]
+
+
+def sample_generator(design: Design, i: int) -> np.random.Generator:
+    """The generator of sample i: that of `SeedSequence(design.seed).spawn(N)[i]`."""
+    return np.random.default_rng(np.random.SeedSequence(design.seed, spawn_key=(i,)))
+
+
+def sample_draws(design: Design, i: int) -> dict[str, Any]:
+    """What sample i draws, per parameter path, in the order the parameters are written."""
+    rng = sample_generator(design, i)
+    return {p.path: p.draw(rng) for p in design.parameters}
+
+
+def sample_values(design: Design, i: int) -> dict[str, Any]:
+    """The parameter columns of sample i's rows (grid values, then draws)."""
+    out: dict[str, Any] = {}
+    for axis in design.grid:
+        value = design.grid_point(i)[axis.path]
+        out.update(zip(axis.columns(), value if isinstance(value, list) else [value], strict=True))
+    draws = sample_draws(design, i)
+    for p in design.parameters:
+        drawn = draws[p.path]
+        out.update(zip(p.columns(), drawn if isinstance(drawn, list) else [drawn], strict=True))
+    return out
+
+
+def sample_scenario(scenario: dict[str, Any], design: Design, i: int) -> dict[str, Any]:
+    """The scenario of sample i, validated again (raises `ConfigError` for a bad value)."""
+    out = copy.deepcopy(scenario)
+    for path, value in design.grid_point(i).items():
+        set_path(out, path, copy.deepcopy(value))
+    draws = sample_draws(design, i)
+    for p in design.parameters:
+        drawn = draws[p.path]
+        if p.scale:
+            nominal = get_path(scenario, p.path)
+            product = np.asarray(nominal, dtype=float) * np.asarray(drawn, dtype=float)
+            drawn = product.tolist()
+        set_path(out, p.path, drawn)
+    return revalidate(out)
+
+
+def metric_columns(joint_names: Sequence[str]) -> list[str]:
+    """`steady_state_error_q1`, ... : one column per metric and joint."""
+    return [f"{m}_{j}" for m in METRICS for j in joint_names]
+
+
+def _metric_values(metrics: dict[str, Any], joint_names: Sequence[str]) -> dict[str, float]:
+    return {
+        f"{m}_{j}": float(metrics[m][k]) for m in METRICS for k, j in enumerate(joint_names)
+    }
+
+
+def _failed_values(joint_names: Sequence[str]) -> dict[str, float]:
+    return dict.fromkeys(metric_columns(joint_names), float("nan"))
+
+
+@dataclass(frozen=True)
+class ChunkTask:
+    """A chunk of samples to evaluate: plain, picklable data for any executor."""
+
+    scenario: dict[str, Any]
+    design: Design
+    indices: tuple[int, ...]
+    joint_names: tuple[str, ...]
+    threads: int | None = None
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """The rows of a chunk (every case of every sample) and its kept time series."""
+
+    indices: tuple[int, ...]
+    rows: list[Row]
+    timeseries: dict[tuple[int, str], SimulationResult] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def _compiled_item(scenario: dict[str, Any], case_name: str) -> Any:
+    """The lowered loop of a case, or None when it must take the Python route."""
+    sim = scenario["simulation"]
+    if sim["path"] == "python" or sim["mode"] != "sampled":
+        return None
+    try:
+        from ndob import fast
+    except ImportError:
+        return None
+    case = build_case(scenario, case_name)
+    lowered = fast.lower(case.plant, case.controller, case.reference, case.settings)
+    if isinstance(lowered, fast.Unsupported):
+        if sim["path"] == "compiled":
+            raise ConfigError(f"the compiled path does not support case {case_name!r}: {lowered.reason}")
+        return None
+    return lowered
+
+
+def evaluate_chunk(task: ChunkTask) -> ChunkResult:
+    """Rows of every (sample, case) of the chunk; failures become rows, never exceptions."""
+    start = time.perf_counter()
+    design, names = task.design, task.joint_names
+    rows: dict[tuple[int, str], Row] = {}
+    batch: list[tuple[int, str, Any]] = []
+    scenarios: dict[int, dict[str, Any]] = {}
+    for i in task.indices:
+        base: Row = {"sample": i, **sample_values(design, i)}
+        try:
+            scenarios[i] = sample_scenario(task.scenario, design, i)
+        except NdobError as exc:
+            for case in design.cases:
+                rows[i, case] = _row(base, case, _failed_values(names), False, str(exc))
+            continue
+        for case in design.cases:
+            try:
+                item = _compiled_item(scenarios[i], case)
+                if item is not None:
+                    batch.append((i, case, item))
+                    rows[i, case] = base
+                    continue
+                result = run_case(scenarios[i], case)
+                values = _metric_values(compute_metrics(result).to_dict(), names)
+                rows[i, case] = _row(base, case, values, result.diverged, result.error)
+            except NdobError as exc:
+                rows[i, case] = _row(base, case, _failed_values(names), False, str(exc))
+    if batch:
+        _run_batch(batch, rows, scenarios, names, task.threads)
+    timeseries = {
+        (i, case): run_case(scenarios[i], case)
+        for i in task.indices
+        if i in design.keep_timeseries and i in scenarios
+        for case in design.cases
+    }
+    ordered = [rows[i, case] for i in task.indices for case in design.cases]
+    return ChunkResult(task.indices, ordered, timeseries, time.perf_counter() - start)
+
+
+def _run_batch(
+    batch: list[tuple[int, str, Any]],
+    rows: dict[tuple[int, str], Row],
+    scenarios: dict[int, dict[str, Any]],
+    names: tuple[str, ...],
+    threads: int | None,
+) -> None:
+    """Run the lowered loops, grouped by (joints, control periods) as the kernel needs."""
+    from ndob import fast
+
+    groups: dict[tuple[int, int], list[tuple[int, str, Any]]] = {}
+    for entry in batch:
+        groups.setdefault((entry[2].n_joints, entry[2].steps), []).append(entry)
+    for group in groups.values():
+        metrics = fast.run_batch([item for _, _, item in group], threads=threads)
+        for (i, case, _), m in zip(group, metrics, strict=True):
+            error = None
+            if m["diverged"]:
+                # The kernel reports only the instant; the loop's own message names the variable.
+                error = run_case(scenarios[i], case).error
+            rows[i, case] = _row(rows[i, case], case, _metric_values(m, names), bool(m["diverged"]), error)
+
+
+def _row(base: Row, case: str, metrics: dict[str, float], diverged: bool, error: str | None) -> Row:
+    params = {k: v for k, v in base.items() if k != "sample"}
+    return {"sample": base["sample"], "case": case, **params, **metrics, "diverged": diverged, "error": error}
+
+
+def nominal_joint_names(scenario: dict[str, Any], design: Design) -> tuple[str, ...]:
+    """Joint names of the nominal plant; building every case also checks the scenario once."""
+    names: tuple[str, ...] = ()
+    for case in design.cases:
+        names = tuple(build_case(scenario, case).plant.model.joint_names)
+    return names
+
+
+def _as_scenario(scenario_or_path: dict[str, Any] | str | Path) -> dict[str, Any]:
+    if isinstance(scenario_or_path, dict):
+        return scenario_or_path
+    from ndob.scenario import load_scenario
+
+    return load_scenario(scenario_or_path)
+
+
+def rerun_sample(
+    scenario: dict[str, Any] | str | Path, i: int, samples: int | None = None
+) -> dict[str, Row]:
+    """Sample i evaluated alone: {case: row}, the same numbers as its rows of the table.
+
+    `samples` is the sweep's sample count when it was overridden (`--samples`); it only
+    matters for the range check, sample i's values do not depend on it.
+    """
+    sc = _as_scenario(scenario)
+    design = parse_design(sc, samples)
+    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < design.n_samples:
+        raise ConfigError(f"sample {i!r} is not in 0..{design.n_samples - 1}")
+    names = nominal_joint_names(sc, design)
+    alone = replace(design, keep_timeseries=())
+    result = evaluate_chunk(ChunkTask(sc, alone, (i,), names))
+    return {row["case"]: row for row in result.rows}
