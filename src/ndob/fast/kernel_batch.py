@@ -21,9 +21,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
+from ndob.fast._jit import helper, parallel_entry
 from ndob.fast.kernel_loop import control_instant, finish_instant, workspace
 from ndob.fast.kernel_terms import reference
 from ndob.fast.layout import (
@@ -43,7 +44,7 @@ from ndob.fast.layout import (
 )
 
 
-@njit(cache=True)
+@helper
 def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ignore[no-untyped-def]
     """counts[j] ← number of steady-state windows of joint j in the first `count` instants.
 
@@ -82,7 +83,7 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
                 prev[j] = pos[j]
 
 
-@njit(cache=True)
+@helper
 def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
     n = ints[H_N]
     counts = np.zeros(n, dtype=np.int64)
@@ -95,7 +96,7 @@ def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
     return starts, ends, counts
 
 
-@njit(cache=True)
+@helper
 def run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out):  # type: ignore[no-untyped-def]
     """One loop with metrics only: out[m, j] for the rows of `layout.METRICS`.
 
@@ -142,7 +143,7 @@ def run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out):  # typ
     return recorded, code, joint, value
 
 
-@njit(cache=True)
+@helper
 def run_sample(ints, floats, q0, dq0, noise, out):  # type: ignore[no-untyped-def]
     """Metrics of one sample, re-running a diverged one with its truncated plateaus."""
     starts, ends, counts = _windows(ints, floats, ints[H_STEPS] + 1)
@@ -153,7 +154,7 @@ def run_sample(ints, floats, q0, dq0, noise, out):  # type: ignore[no-untyped-de
     return result
 
 
-@njit(parallel=True, cache=True)
+@parallel_entry
 def run_many(ints, floats, q0, dq0, noise, metrics, status, values):  # type: ignore[no-untyped-def]
     """Samples s in parallel: metrics[s] (N_METRICS × n), status[s] = (count, code, joint)."""
     for s in prange(ints.shape[0]):

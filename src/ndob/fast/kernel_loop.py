@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ndob.fast._jit import entry, helper
 from ndob.fast.kernel_models import bias_forces, mass_matrix, matvec, solve_inplace
 from ndob.fast.kernel_terms import (
     disturbance,
@@ -87,7 +87,7 @@ from ndob.fast.layout import (
 )
 
 
-@njit(cache=True)
+@helper
 def workspace(n):  # type: ignore[no-untyped-def]
     """(vec, mat, jac, pivots, stage): every array a run writes, allocated once."""
     vec = np.zeros((N_VEC, n))
@@ -98,7 +98,7 @@ def workspace(n):  # type: ignore[no-untyped-def]
     return vec, mat, jac, pivots, stage
 
 
-@njit(cache=True)
+@helper
 def plant_acceleration(ints, floats, t, q, dq, tau, vec, mat, jac, pivots, out):  # type: ignore[no-untyped-def]
     """out ← q̈ = M⁻¹(q) (τ + τ_d − C q̇ − G) of the plant; uses rows T3, T4 and mat[B]."""
     n = q.shape[0]
@@ -113,7 +113,7 @@ def plant_acceleration(ints, floats, t, q, dq, tau, vec, mat, jac, pivots, out):
     solve_inplace(a, out, pivots)
 
 
-@njit(cache=True)
+@helper
 def _rhs(ints, floats, t, x, tau, vec, mat, jac, pivots, out):  # type: ignore[no-untyped-def]
     n = tau.shape[0]
     for j in range(n):
@@ -121,7 +121,7 @@ def _rhs(ints, floats, t, x, tau, vec, mat, jac, pivots, out):  # type: ignore[n
     plant_acceleration(ints, floats, t, x[:n], x[n:], tau, vec, mat, jac, pivots, out[n:])
 
 
-@njit(cache=True)
+@helper
 def _rk4_piece(ints, floats, t0, t1, tau, vec, mat, jac, pivots, stage):  # type: ignore[no-untyped-def]
     """stage[X] ← RK4 over [t0, t1] with equal steps no longer than the plant step."""
     span = t1 - t0
@@ -152,7 +152,7 @@ def _rk4_piece(ints, floats, t0, t1, tau, vec, mat, jac, pivots, stage):  # type
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
 
 
-@njit(cache=True)
+@helper
 def _bisect(floats, lo, count, value, right):  # type: ignore[no-untyped-def]
     """Index of `value` in the sorted floats[lo:lo+count] (bisect_right if `right`)."""
     a, b = 0, count
@@ -166,7 +166,7 @@ def _bisect(floats, lo, count, value, right):  # type: ignore[no-untyped-def]
     return a
 
 
-@njit(cache=True)
+@helper
 def advance_plant(ints, floats, t0, t1, vec, mat, jac, pivots, stage):  # type: ignore[no-untyped-def]
     """(q, q̇) ← the plant state at t1 from t0 with τ held, split at the breakpoints."""
     n = ints[H_N]
@@ -187,7 +187,7 @@ def advance_plant(ints, floats, t0, t1, vec, mat, jac, pivots, stage):  # type: 
         vec[V_DQ, j] = x[n + j]
 
 
-@njit(cache=True)
+@helper
 def control_instant(ints, floats, k, noise, vec, mat, jac, pivots):  # type: ignore[no-untyped-def]
     """Steps 1–2 at t_k: fills the measured sample, τ, τ̂_d and the recorded τ_d."""
     n = ints[H_N]
@@ -241,7 +241,7 @@ def control_instant(ints, floats, k, noise, vec, mat, jac, pivots):  # type: ign
             taud[j] = vec[V_T2, j] + taud[j] - tau[j]
 
 
-@njit(cache=True)
+@helper
 def finish_instant(ints, floats, k, vec, mat, jac, pivots, stage):  # type: ignore[no-untyped-def]
     """Steps 3–5 after t_k: observer update, plant advance, check. Returns (code, joint, value)."""
     n = ints[H_N]
@@ -273,7 +273,7 @@ def finish_instant(ints, floats, k, vec, mat, jac, pivots, stage):  # type: igno
     return OK, 0, 0.0
 
 
-@njit(cache=True)
+@entry
 def run_single(ints, floats, q0, dq0, noise, record):  # type: ignore[no-untyped-def]
     """Run one loop, writing record[r, k, :] for the series of `layout.RECORDED`.
 

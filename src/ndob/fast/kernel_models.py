@@ -16,12 +16,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from ndob.fast._jit import helper
 from ndob.fast.layout import CORIOLIS_PRINTED, MODEL_SCARA
 
 
-@njit(cache=True)
+@helper
 def _suffix_sums(a):  # type: ignore[no-untyped-def]
     """In place: a ← Tᵀ a T, i.e. suffix sums along rows, then along columns."""
     n = a.shape[0]
@@ -33,7 +32,7 @@ def _suffix_sums(a):  # type: ignore[no-untyped-def]
             a[i, j] += a[i + 1, j]
 
 
-@njit(cache=True)
+@helper
 def mass_matrix(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     """out ← M(q)."""
     f = ints[blk + 1]
@@ -66,7 +65,7 @@ def mass_matrix(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     _suffix_sums(out)
 
 
-@njit(cache=True)
+@helper
 def coriolis_matrix(ints, floats, blk, q, dq, out):  # type: ignore[no-untyped-def]
     """out ← C(q, q̇) (the model's own form)."""
     f = ints[blk + 1]
@@ -98,7 +97,7 @@ def coriolis_matrix(ints, floats, blk, q, dq, out):  # type: ignore[no-untyped-d
     _suffix_sums(out)
 
 
-@njit(cache=True)
+@helper
 def gravity(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     """out ← G(q)."""
     f = ints[blk + 1]
@@ -122,7 +121,7 @@ def gravity(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
         out[a] = g * out[a]
 
 
-@njit(cache=True)
+@helper
 def bias_forces(ints, floats, blk, q, dq, scratch, out):  # type: ignore[no-untyped-def]
     """out ← C(q, q̇) q̇ + G(q); `scratch` is an n × n work matrix."""
     if ints[blk] == MODEL_SCARA:
@@ -144,7 +143,7 @@ def bias_forces(ints, floats, blk, q, dq, scratch, out):  # type: ignore[no-unty
         out[i] = acc + out[i]
 
 
-@njit(cache=True)
+@helper
 def jacobian(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     """out (6 × n) ← geometric Jacobian of the tool point, linear rows first."""
     f = ints[blk + 1]
@@ -177,7 +176,7 @@ def jacobian(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
         out[0, a] = -out[0, a]
 
 
-@njit(cache=True)
+@helper
 def matvec(a, x, out):  # type: ignore[no-untyped-def]
     """out ← a x."""
     n = a.shape[0]
@@ -188,7 +187,7 @@ def matvec(a, x, out):  # type: ignore[no-untyped-def]
         out[i] = acc
 
 
-@njit(cache=True)
+@helper
 def matvec_flat(floats, offset, x, out):  # type: ignore[no-untyped-def]
     """out ← A x for the row-major n × n matrix A stored at floats[offset:]."""
     n = x.shape[0]
@@ -199,7 +198,7 @@ def matvec_flat(floats, offset, x, out):  # type: ignore[no-untyped-def]
         out[i] = acc
 
 
-@njit(cache=True)
+@helper
 def solve_inplace(a, b, pivots):  # type: ignore[no-untyped-def]
     """b ← a⁻¹ b by LU with partial pivoting (as LAPACK's gesv); destroys a.
 

@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ndob.fast._jit import helper
 from ndob.fast.kernel_models import (
     bias_forces,
     coriolis_matrix,
@@ -51,7 +51,7 @@ from ndob.fast.layout import (
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@helper
 def _sign(v):  # type: ignore[no-untyped-def]
     if v > 0.0:
         return 1.0
@@ -60,7 +60,7 @@ def _sign(v):  # type: ignore[no-untyped-def]
     return v  # 0 → 0, NaN → NaN, like numpy.sign
 
 
-@njit(cache=True)
+@helper
 def disturbance(ints, floats, blk, plant, t, q, dq, jac, out):  # type: ignore[no-untyped-def]
     """out ← τ_d(t, q, q̇), the sum of the terms of the block at `blk` (plant model `plant`)."""
     n = q.shape[0]
@@ -101,7 +101,7 @@ def disturbance(ints, floats, blk, plant, t, q, dq, jac, out):  # type: ignore[n
                 out[j] += floats[f + 3 * n + j] + floats[f + j] * math.sin(arg)
 
 
-@njit(cache=True)
+@helper
 def reference(ints, floats, blk, t, pos, vel, acc):  # type: ignore[no-untyped-def]
     """(pos, vel, acc) ← q_d(t), q̇_d(t), q̈_d(t)."""
     n = pos.shape[0]
@@ -145,7 +145,7 @@ def reference(ints, floats, blk, t, pos, vel, acc):  # type: ignore[no-untyped-d
             acc[j] = dds * delta
 
 
-@njit(cache=True)
+@helper
 def law_torque(ints, floats, blk, model, qm, dqm, qd, dqd, ddqd, t1, t2, t3, mat, out):  # type: ignore[no-untyped-def]
     """out ← the law's torque for the measured (qm, q̇m) and the reference; t1..t3 scratch."""
     n = qm.shape[0]
@@ -173,7 +173,7 @@ def law_torque(ints, floats, blk, model, qm, dqm, qd, dqd, ddqd, t1, t2, t3, mat
             out[j] = t3[j] + out[j]
 
 
-@njit(cache=True)
+@helper
 def observer_initial(ints, floats, blk, model, qm, dqm, mat, state):  # type: ignore[no-untyped-def]
     """state ← x_0 from the first sample."""
     kind = ints[blk]
@@ -188,7 +188,7 @@ def observer_initial(ints, floats, blk, model, qm, dqm, mat, state):  # type: ig
         state[:] = 0.0
 
 
-@njit(cache=True)
+@helper
 def observer_estimate(ints, floats, blk, model, qm, dqm, state, t1, mat, out):  # type: ignore[no-untyped-def]
     """out ← τ̂_d(x, sample); t1 scratch."""
     kind = ints[blk]
@@ -209,7 +209,7 @@ def observer_estimate(ints, floats, blk, model, qm, dqm, state, t1, mat, out):  
         matvec_flat(floats, ints[blk + 1], t1, out)
 
 
-@njit(cache=True)
+@helper
 def observer_derivative(
     ints, floats, blk, model, qm, dqm, ddq, qd, dqd, tau, state, t1, t2, mat, pivots, out
 ):  # type: ignore[no-untyped-def]

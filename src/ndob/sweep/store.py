@@ -1,0 +1,261 @@
+"""The on-disk layout of a sweep, written so that a kill at any instant loses at most the
+chunks still running, and a rerun of the same command resumes.
+
+    OUT/sweep.json                  design fingerprint, columns, one entry per run
+    OUT/table/part-00000.parquet    rows of one finished chunk (written as tmp + os.replace)
+    OUT/results.parquet             every (sample, case) exactly once, sorted
+    OUT/timeseries/sample-00012/CASE.parquet (+ CASE.json)   kept time series
+
+One row per (sample, case): `sample`, `case`, the parameter columns, the metric columns
+(`rms_error_q1`, ..., `control_effort_q4`), `diverged` and `error`. Resuming reads the
+(sample, case) keys of the existing parts and skips those samples; duplicates (a chunk
+written twice) are dropped at consolidation, the first written part winning. A lock file
+(`OUT/.lock`, `flock`) keeps two sweeps from writing the same directory at once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import json
+import os
+import sys
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ndob.errors import ConfigError
+from ndob.results import SERIES, SimulationResult
+from ndob.sweep.design import Design, Distribution
+from ndob.sweep.samples import metric_columns
+
+FORMAT_VERSION = 1
+
+
+def table_schema(design: Design, joint_names: Sequence[str]) -> pa.Schema:
+    """Arrow schema of the rows (see module docs)."""
+    fields = [pa.field("sample", pa.int64()), pa.field("case", pa.string())]
+    for axis in design.grid:
+        values = axis.values
+        if isinstance(values[0], str):
+            kind = pa.string()
+        elif all(isinstance(v, int) for v in values):
+            kind = pa.int64()
+        else:
+            kind = pa.float64()
+        fields += [pa.field(c, kind) for c in axis.columns()]
+    for p in design.parameters:
+        kind = pa.int64() if p.dist == "integers" else pa.float64()
+        fields += [pa.field(c, kind) for c in Distribution.columns(p)]
+    fields += [pa.field(c, pa.float64()) for c in metric_columns(joint_names)]
+    fields += [pa.field("diverged", pa.bool_()), pa.field("error", pa.string())]
+    return pa.schema(fields)
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write `data` to a temporary file beside `path`, fsync it, then rename it over `path`."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_bytes(data)
+    _fsync(tmp)
+    os.replace(tmp, path)
+
+
+def atomic_write_table(path: Path, table: pa.Table) -> None:
+    """`pyarrow.parquet.write_table` through a temporary file and `os.replace`."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    pq.write_table(table, tmp, compression="zstd")
+    _fsync(tmp)
+    os.replace(tmp, path)
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+class SweepStore:
+    """Reads and writes one sweep's output directory (see module docs)."""
+
+    def __init__(self, out_dir: str | Path, schema: pa.Schema) -> None:
+        self.root = Path(out_dir)
+        self.table_dir = self.root / "table"
+        self.series_dir = self.root / "timeseries"
+        self.meta_path = self.root / "sweep.json"
+        self.results_path = self.root / "results.parquet"
+        self.schema = schema
+
+    @contextlib.contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold `OUT/.lock` for the duration; a second sweep on OUT fails at once."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        try:
+            import fcntl
+        except ImportError:  # not POSIX: no lock
+            yield
+            return
+        with open(self.root / ".lock", "w") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise ConfigError(f"another sweep is writing {self.root}; wait for it or use another --out") from None
+            yield
+
+    def open(self, fingerprint: str, header: dict[str, Any]) -> dict[str, Any]:
+        """Create `sweep.json`, or check that the existing one has the same fingerprint.
+
+        Also removes temporary files a killed run left behind. Returns the metadata.
+        """
+        self.table_dir.mkdir(parents=True, exist_ok=True)
+        for stale in [*self.table_dir.glob(".*.tmp-*"), *self.root.glob(".*.tmp-*")]:
+            stale.unlink(missing_ok=True)
+        if self.meta_path.is_file():
+            meta: dict[str, Any] = json.loads(self.meta_path.read_text())
+            if meta.get("fingerprint") != fingerprint:
+                raise ConfigError(
+                    f"{self.root} holds a sweep of a different design or scenario (fingerprint "
+                    f"{str(meta.get('fingerprint'))[:12]}…, this one {fingerprint[:12]}…); "
+                    "use another --out, or delete the directory to start over"
+                )
+            return meta
+        if any(self.table_dir.glob("part-*.parquet")):
+            raise ConfigError(f"{self.table_dir} has part files but {self.meta_path} is missing")
+        meta = {"format": FORMAT_VERSION, "fingerprint": fingerprint, **header, "runs": []}
+        self.save_meta(meta)
+        return meta
+
+    def save_meta(self, meta: dict[str, Any]) -> None:
+        atomic_write_bytes(self.meta_path, (json.dumps(meta, indent=2) + "\n").encode())
+
+    def start_run(self, meta: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+        """Append a run entry to `sweep.json` (updated by `finish_run`)."""
+        run = {"started": _now(), "finished": None, **info}
+        meta["runs"].append(run)
+        self.save_meta(meta)
+        return run
+
+    def finish_run(self, meta: dict[str, Any], run: dict[str, Any], computed: int) -> None:
+        run.update(finished=_now(), computed_samples=computed)
+        self.save_meta(meta)
+
+    def parts(self) -> list[Path]:
+        """Finished part files, oldest first."""
+        return sorted(self.table_dir.glob("part-*.parquet"))
+
+    def done_keys(self) -> set[tuple[int, str]]:
+        """(sample, case) of every row already written."""
+        keys: set[tuple[int, str]] = set()
+        for part in self.parts():
+            table = self._read(part, ["sample", "case"])
+            if table is not None:
+                keys.update(zip(table["sample"].to_pylist(), table["case"].to_pylist(), strict=True))
+        return keys
+
+    def done_samples(self, cases: Sequence[str]) -> set[int]:
+        """Samples whose rows of every case are written."""
+        keys = self.done_keys()
+        return {i for i, _ in keys if all((i, c) in keys for c in cases)}
+
+    def _read(self, part: Path, columns: list[str] | None = None) -> pa.Table | None:
+        try:
+            return pq.read_table(part, columns=columns)
+        except (pa.ArrowInvalid, OSError) as exc:
+            # Atomic writes make this unlikely; a damaged part is set aside and recomputed.
+            print(f"ndob sweep: ignoring unreadable {part.name} ({exc})", file=sys.stderr)
+            part.rename(part.with_name(part.name + ".unreadable"))
+            return None
+
+    def write_part(self, rows: list[dict[str, Any]]) -> Path:
+        """Write one chunk's rows as the next `part-XXXXX.parquet`, atomically."""
+        existing = self.parts()
+        number = int(existing[-1].stem.split("-")[1]) + 1 if existing else 0
+        path = self.table_dir / f"part-{number:05d}.parquet"
+        frame = pd.DataFrame(rows, columns=self.schema.names)
+        atomic_write_table(path, pa.Table.from_pandas(frame, schema=self.schema, preserve_index=False))
+        return path
+
+    def timeseries_path(self, sample: int, case: str) -> Path:
+        return self.series_dir / f"sample-{sample:05d}" / f"{case}.parquet"
+
+    def has_timeseries(self, sample: int, case: str) -> bool:
+        return self.timeseries_path(sample, case).is_file()
+
+    def write_timeseries(self, sample: int, case: str, result: SimulationResult) -> Path:
+        """One kept run: its data frame as Parquet, labels and flags beside it as JSON."""
+        path = self.timeseries_path(sample, case)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "joint_names": list(result.joint_names),
+            "joint_kinds": [str(getattr(k, "value", k)) for k in result.joint_kinds],
+            "diverged": result.diverged,
+            "error": result.error,
+            "metadata": {k: v for k, v in result.metadata.items() if isinstance(v, str | int | float | bool)},
+        }
+        atomic_write_bytes(path.with_suffix(".json"), json.dumps(meta, indent=2).encode())
+        table = pa.Table.from_pandas(result.to_dataframe().reset_index(), preserve_index=False)
+        atomic_write_table(path, table)
+        return path
+
+    def consolidate(self, n_samples: int, cases: Sequence[str]) -> pd.DataFrame:
+        """Every (sample, case) for sample < n_samples exactly once, as `results.parquet`."""
+        tables = [t for t in (self._read(p) for p in self.parts()) if t is not None]
+        frame = (
+            pa.concat_tables(tables).to_pandas()
+            if tables
+            else self.schema.empty_table().to_pandas()
+        )
+        frame = frame.drop_duplicates(["sample", "case"], keep="first")
+        frame = frame[(frame["sample"] < n_samples) & frame["case"].isin(list(cases))]
+        order = {c: k for k, c in enumerate(cases)}
+        frame = frame.assign(_order=frame["case"].map(order))
+        frame = frame.sort_values(["sample", "_order"]).drop(columns="_order").reset_index(drop=True)
+        expected = n_samples * len(cases)
+        if len(frame) != expected:
+            missing = sorted(set(range(n_samples)) - set(frame["sample"]))[:5]
+            raise ConfigError(f"the sweep table has {len(frame)} of {expected} rows; missing samples {missing}…")
+        atomic_write_table(self.results_path, pa.Table.from_pandas(frame, schema=self.schema, preserve_index=False))
+        return frame
+
+
+def load_timeseries(path: str | Path) -> SimulationResult:
+    """Read back a kept run written by `SweepStore.write_timeseries`."""
+    path = Path(path)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    frame = pq.read_table(path).to_pandas()
+    names = tuple(meta["joint_names"])
+    arrays = {s: frame[[f"{s}[{j}]" for j in names]].to_numpy() for s in SERIES}
+    return SimulationResult(
+        t=frame["t"].to_numpy(dtype=float),
+        lyapunov=frame["lyapunov"].to_numpy(dtype=float),
+        joint_names=names,
+        joint_kinds=tuple(meta["joint_kinds"]),
+        metadata=meta["metadata"],
+        diverged=meta["diverged"],
+        error=meta["error"],
+        **arrays,
+    )
+
+
+def kept_timeseries(out_dir: str | Path) -> dict[str, list[SimulationResult]]:
+    """Every kept run of a sweep directory, grouped by case, in sample order."""
+    out: dict[str, list[SimulationResult]] = {}
+    for path in sorted(Path(out_dir, "timeseries").glob("sample-*/*.parquet")):
+        out.setdefault(path.stem, []).append(load_timeseries(path))
+    return out
+
+
+def is_finite_row(row: pd.Series) -> bool:
+    """True when a row has finite metrics (helper for summaries)."""
+    values = row.filter(like="_error_").to_numpy(dtype=float)
+    return bool(np.isfinite(values).all())
