@@ -16,7 +16,14 @@ import hashlib
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
-_SOURCES = ("_jit.py", "layout.py", "kernel_models.py", "kernel_terms.py", "kernel_loop.py", "kernel_batch.py")
+_SOURCES = (
+    "_jit.py",
+    "layout.py",
+    "kernel_models.py",
+    "kernel_terms.py",
+    "kernel_loop.py",
+    "kernel_batch.py",
+)
 
 
 def sources_digest() -> str:

@@ -26,6 +26,7 @@ from numba import prange
 from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
 from ndob.fast._jit import helper, parallel_entry
 from ndob.fast.kernel_loop import control_instant, finish_instant, workspace
+from ndob.fast.kernel_models import copy1
 from ndob.fast.kernel_terms import reference
 from ndob.fast.layout import (
     H_FSET,
@@ -55,8 +56,10 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
     period = floats[ints[H_FSET] + S_PERIOD]
     pos, vel, acc = np.zeros(n), np.zeros(n), np.zeros(n)
     prev = np.zeros(n)
-    begin = np.full(n, -1, dtype=np.int64)
-    counts[:] = 0
+    begin = np.zeros(n, dtype=np.int64)
+    for j in range(n):
+        begin[j] = -1
+        counts[j] = 0
     for k in range(count + 1):
         if k < count:
             reference(ints, floats, ints[H_REF], k * period, pos, vel, acc)
@@ -89,7 +92,9 @@ def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
     counts = np.zeros(n, dtype=np.int64)
     empty = np.zeros((n, 0), dtype=np.int64)
     scan_plateaus(ints, floats, count, empty, empty, counts, False)
-    width = max(1, counts.max())
+    width = 1
+    for j in range(n):
+        width = max(width, counts[j])
     starts = np.zeros((n, width), dtype=np.int64)
     ends = np.zeros((n, width), dtype=np.int64)
     scan_plateaus(ints, floats, count, starts, ends, counts, True)
@@ -105,8 +110,8 @@ def run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out):  # typ
     n = ints[H_N]
     steps = ints[H_STEPS]
     vec, mat, jac, pivots, stage = workspace(n)
-    vec[V_Q, :] = q0
-    vec[V_DQ, :] = dq0
+    copy1(q0, vec[V_Q])
+    copy1(dq0, vec[V_DQ])
     sums = np.zeros((N_METRICS, n))  # Σ Δq², max |Δq|, Σ of window means, Σ Δτ², Σ τ²
     window_sum = np.zeros(n)
     cursor = np.zeros(n, dtype=np.int64)

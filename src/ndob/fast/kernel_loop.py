@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ndob.fast._jit import entry, helper
-from ndob.fast.kernel_models import bias_forces, mass_matrix, matvec, solve_inplace
+from ndob.fast.kernel_models import bias_forces, copy1, mass_matrix, matvec, solve_inplace
 from ndob.fast.kernel_terms import (
     disturbance,
     law_torque,
@@ -200,8 +200,8 @@ def control_instant(ints, floats, k, noise, vec, mat, jac, pivots):  # type: ign
             qm[j] = q[j] + floats[fset + S_VECTORS + n + j] * noise[k, 0, j]
             dqm[j] = dq[j] + floats[fset + S_VECTORS + 2 * n + j] * noise[k, 1, j]
     else:
-        qm[:] = q
-        dqm[:] = dq
+        copy1(q, qm)
+        copy1(dq, dqm)
     ddq = vec[V_DDQ]
     for j in range(n):
         ddq[j] = 0.0 if k == 0 else (dqm[j] - vec[V_DQ_PREV, j]) / period
@@ -283,13 +283,13 @@ def run_single(ints, floats, q0, dq0, noise, record):  # type: ignore[no-untyped
     n = ints[H_N]
     steps = record.shape[1] - 1
     vec, mat, jac, pivots, stage = workspace(n)
-    vec[V_Q, :] = q0
-    vec[V_DQ, :] = dq0
+    copy1(q0, vec[V_Q])
+    copy1(dq0, vec[V_DQ])
     rows = (V_Q, V_DQ, V_QD, V_DQD, V_TAU, V_TAUD, V_HAT)
     for k in range(steps + 1):
         control_instant(ints, floats, k, noise, vec, mat, jac, pivots)
         for r in range(7):
-            record[r, k, :] = vec[rows[r]]
+            copy1(vec[rows[r]], record[r, k])
         if k == steps:
             break
         code, joint, value = finish_instant(ints, floats, k, vec, mat, jac, pivots, stage)

@@ -21,6 +21,28 @@ from ndob.fast.layout import CORIOLIS_PRINTED, MODEL_SCARA
 
 
 @helper
+def fill1(a, value):  # type: ignore[no-untyped-def]
+    """a[:] ← value (explicit loops: slice assignment costs seconds of compile time)."""
+    for i in range(a.shape[0]):
+        a[i] = value
+
+
+@helper
+def fill2(a, value):  # type: ignore[no-untyped-def]
+    """a[:, :] ← value."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            a[i, j] = value
+
+
+@helper
+def copy1(src, dst):  # type: ignore[no-untyped-def]
+    """dst[:] ← src."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@helper
 def _suffix_sums(a):  # type: ignore[no-untyped-def]
     """In place: a ← Tᵀ a T, i.e. suffix sums along rows, then along columns."""
     n = a.shape[0]
@@ -40,7 +62,7 @@ def mass_matrix(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
         p1, p2, p3, p4, p5 = floats[f], floats[f + 1], floats[f + 2], floats[f + 3], floats[f + 4]
         c2 = math.cos(q[1])
         m12 = p3 + 0.5 * p2 * c2
-        out[:, :] = 0.0
+        fill2(out, 0.0)
         out[0, 0] = p1 + p2 * c2
         out[0, 1] = m12
         out[1, 0] = m12
@@ -72,7 +94,7 @@ def coriolis_matrix(ints, floats, blk, q, dq, out):  # type: ignore[no-untyped-d
     if ints[blk] == MODEL_SCARA:
         p2 = floats[f + 1]
         s2 = math.sin(q[1])
-        out[:, :] = 0.0
+        fill2(out, 0.0)
         if ints[blk + 2] == CORIOLIS_PRINTED:
             out[0, 0] = -p2 * s2 * dq[1]
             out[0, 1] = -0.5 * p2 * s2 * dq[1]
@@ -103,11 +125,11 @@ def gravity(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     f = ints[blk + 1]
     n = q.shape[0]
     if ints[blk] == MODEL_SCARA:
-        out[:] = 0.0
+        fill1(out, 0.0)
         out[2] = -floats[f + 3] * floats[f + 7]
         return
     if floats[f] == 0.0:
-        out[:] = 0.0
+        fill1(out, 0.0)
         return
     mu = f + 2 + 2 * n
     th = 0.0
@@ -147,7 +169,7 @@ def bias_forces(ints, floats, blk, q, dq, scratch, out):  # type: ignore[no-unty
 def jacobian(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     """out (6 × n) ← geometric Jacobian of the tool point, linear rows first."""
     f = ints[blk + 1]
-    out[:, :] = 0.0
+    fill2(out, 0.0)
     if ints[blk] == MODEL_SCARA:
         a1, a2 = floats[f + 5], floats[f + 6]
         s1, c1 = math.sin(q[0]), math.cos(q[0])

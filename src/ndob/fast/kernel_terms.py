@@ -23,7 +23,9 @@ import numpy as np
 from ndob.fast._jit import helper
 from ndob.fast.kernel_models import (
     bias_forces,
+    copy1,
     coriolis_matrix,
+    fill1,
     gravity,
     jacobian,
     mass_matrix,
@@ -64,7 +66,7 @@ def _sign(v):  # type: ignore[no-untyped-def]
 def disturbance(ints, floats, blk, plant, t, q, dq, jac, out):  # type: ignore[no-untyped-def]
     """out ← τ_d(t, q, q̇), the sum of the terms of the block at `blk` (plant model `plant`)."""
     n = q.shape[0]
-    out[:] = 0.0
+    fill1(out, 0.0)
     for term in range(ints[blk]):
         kind = ints[blk + 1 + 3 * term]
         f = ints[blk + 2 + 3 * term]
@@ -185,7 +187,7 @@ def observer_initial(ints, floats, blk, model, qm, dqm, mat, state):  # type: ig
         mass_matrix(ints, floats, model, qm, mat)
         matvec(mat, dqm, state)
     else:
-        state[:] = 0.0
+        fill1(state, 0.0)
 
 
 @helper
@@ -194,13 +196,13 @@ def observer_estimate(ints, floats, blk, model, qm, dqm, state, t1, mat, out):  
     kind = ints[blk]
     n = qm.shape[0]
     if kind == OBS_NONE:
-        out[:] = 0.0
+        fill1(out, 0.0)
     elif kind == OBS_PAPER:
         alpha = floats[ints[blk + 1]]
         for j in range(n):
             out[j] = state[j] + alpha * dqm[j]
     elif kind == OBS_ACCELERATION:
-        out[:] = state
+        copy1(state, out)
     else:
         mass_matrix(ints, floats, model, qm, mat)
         matvec(mat, dqm, t1)

@@ -181,12 +181,16 @@ def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, st
     elif head == "disturbance" and len(parts) == 3:
         terms = scenario["disturbance"]
         if not parts[1].isdigit() or int(parts[1]) >= len(terms):
-            raise ConfigError(f"{bad}: the scenario has {len(terms)} [[disturbance]] tables (0-based)")
+            raise ConfigError(
+                f"{bad}: the scenario has {len(terms)} [[disturbance]] tables (0-based)"
+            )
         table, key = terms[int(parts[1])], parts[2]
         label = f"[[disturbance]] {parts[1]} ({table['kind']})"
     elif head == "cases" and len(parts) == 3:
         if parts[1] not in scenario["cases"]:
-            raise ConfigError(f"{bad}: no case {parts[1]!r}; cases are {', '.join(scenario['cases'])}")
+            raise ConfigError(
+                f"{bad}: no case {parts[1]!r}; cases are {', '.join(scenario['cases'])}"
+            )
         table, key = scenario["cases"][parts[1]], parts[2]
         label = f"[cases.{parts[1]}]"
     else:
@@ -194,7 +198,9 @@ def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, st
             f"{bad}; write SECTION.KEY ({', '.join(SECTIONS)}), disturbance.INDEX.KEY or cases.NAME.KEY"
         )
     if key not in table:
-        raise ConfigError(f"{bad}: {label} has no key {key!r}; its keys are {', '.join(sorted(table))}")
+        raise ConfigError(
+            f"{bad}: {label} has no key {key!r}; its keys are {', '.join(sorted(table))}"
+        )
     if key in FROZEN_KEYS:
         raise ConfigError(f"{where}: {path!r} cannot be swept; declare one [cases.NAME] per choice")
     return table, key
@@ -221,10 +227,14 @@ def _number(where: str, key: str, value: Any) -> float:
 def _distribution(scenario: dict[str, Any], path: str, entry: Any) -> Distribution:
     where = f"[sweep.parameters] {path!r}"
     if not isinstance(entry, dict):
-        raise ConfigError(f"{where} must be a table like {{dist = \"uniform\", low = 0.8, high = 1.2}}")
+        raise ConfigError(
+            f'{where} must be a table like {{dist = "uniform", low = 0.8, high = 1.2}}'
+        )
     unknown = sorted(set(entry) - set(ENTRY_KEYS))
     if unknown:
-        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; allowed keys are {', '.join(ENTRY_KEYS)}")
+        raise ConfigError(
+            f"{where}: unknown key {unknown[0]!r}; allowed keys are {', '.join(ENTRY_KEYS)}"
+        )
     dist = entry.get("dist")
     if dist not in DISTRIBUTIONS:
         raise ConfigError(f"{where}: dist = {dist!r} is not one of {', '.join(DISTRIBUTIONS)}")
@@ -315,7 +325,9 @@ def parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design
     """The `[sweep]` design of a loaded scenario; `samples` overrides `[sweep] samples`."""
     source = scenario.get("source", "<scenario>")
     if "sweep" not in scenario:
-        raise ConfigError(f"{source}: no [sweep] section; add one to run a sweep (see ndob.sweep.design)")
+        raise ConfigError(
+            f"{source}: no [sweep] section; add one to run a sweep (see ndob.sweep.design)"
+        )
     sweep = scenario["sweep"]
     where = f"{source} [sweep]"
     for key in ("seed", "chunk_size", "samples"):
@@ -342,7 +354,9 @@ def parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design
     cases = tuple(sweep["cases"]) or tuple(scenario["cases"])
     for name in cases:
         if name not in scenario["cases"]:
-            raise ConfigError(f"{where}: no case {name!r}; cases are {', '.join(scenario['cases'])}")
+            raise ConfigError(
+                f"{where}: no case {name!r}; cases are {', '.join(scenario['cases'])}"
+            )
     if len(set(cases)) != len(cases):
         raise ConfigError(f"{where}: cases lists a case twice: {list(cases)}")
     design = Design(int(sweep["seed"]), draws, parameters, grid, cases, (), sweep["chunk_size"])
@@ -352,4 +366,6 @@ def parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design
             raise ConfigError(
                 f"{where}: keep_timeseries entry {i!r} is not a sample index 0..{design.n_samples - 1}"
             )
-    return Design(design.seed, draws, parameters, grid, cases, tuple(sorted(set(keep))), design.chunk_size)
+    return Design(
+        design.seed, draws, parameters, grid, cases, tuple(sorted(set(keep))), design.chunk_size
+    )

@@ -32,7 +32,13 @@ from ndob.results import SimulationResult
 from ndob.scenario.build import build_case, run_case
 from ndob.sweep.design import Design, get_path, parse_design, revalidate, set_path
 
-METRICS = ("rms_error", "max_error", "steady_state_error", "disturbance_rms_error", "control_effort")
+METRICS = (
+    "rms_error",
+    "max_error",
+    "steady_state_error",
+    "disturbance_rms_error",
+    "control_effort",
+)
 Row = dict[str, Any]
 
 
@@ -82,9 +88,7 @@ def metric_columns(joint_names: Sequence[str]) -> list[str]:
 
 
 def _metric_values(metrics: dict[str, Any], joint_names: Sequence[str]) -> dict[str, float]:
-    return {
-        f"{m}_{j}": float(metrics[m][k]) for m in METRICS for k, j in enumerate(joint_names)
-    }
+    return {f"{m}_{j}": float(metrics[m][k]) for m in METRICS for k, j in enumerate(joint_names)}
 
 
 def _failed_values(joint_names: Sequence[str]) -> dict[str, float]:
@@ -125,7 +129,9 @@ def _compiled_item(scenario: dict[str, Any], case_name: str) -> Any:
     lowered = fast.lower(case.plant, case.controller, case.reference, case.settings)
     if isinstance(lowered, fast.Unsupported):
         if sim["path"] == "compiled":
-            raise ConfigError(f"the compiled path does not support case {case_name!r}: {lowered.reason}")
+            raise ConfigError(
+                f"the compiled path does not support case {case_name!r}: {lowered.reason}"
+            )
         return None
     return lowered
 
@@ -189,12 +195,21 @@ def _run_batch(
             if m["diverged"]:
                 # The kernel reports only the instant; the loop's own message names the variable.
                 error = run_case(scenarios[i], case).error
-            rows[i, case] = _row(rows[i, case], case, _metric_values(m, names), bool(m["diverged"]), error)
+            rows[i, case] = _row(
+                rows[i, case], case, _metric_values(m, names), bool(m["diverged"]), error
+            )
 
 
 def _row(base: Row, case: str, metrics: dict[str, float], diverged: bool, error: str | None) -> Row:
     params = {k: v for k, v in base.items() if k != "sample"}
-    return {"sample": base["sample"], "case": case, **params, **metrics, "diverged": diverged, "error": error}
+    return {
+        "sample": base["sample"],
+        "case": case,
+        **params,
+        **metrics,
+        "diverged": diverged,
+        "error": error,
+    }
 
 
 def nominal_joint_names(scenario: dict[str, Any], design: Design) -> tuple[str, ...]:
@@ -205,7 +220,7 @@ def nominal_joint_names(scenario: dict[str, Any], design: Design) -> tuple[str, 
     return names
 
 
-def _as_scenario(scenario_or_path: dict[str, Any] | str | Path) -> dict[str, Any]:
+def as_scenario(scenario_or_path: dict[str, Any] | str | Path) -> dict[str, Any]:
     if isinstance(scenario_or_path, dict):
         return scenario_or_path
     from ndob.scenario import load_scenario
@@ -221,7 +236,7 @@ def rerun_sample(
     `samples` is the sweep's sample count when it was overridden (`--samples`); it only
     matters for the range check, sample i's values do not depend on it.
     """
-    sc = _as_scenario(scenario)
+    sc = as_scenario(scenario)
     design = parse_design(sc, samples)
     if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < design.n_samples:
         raise ConfigError(f"sample {i!r} is not in 0..{design.n_samples - 1}")

@@ -24,14 +24,13 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ndob.errors import ConfigError
 from ndob.results import SERIES, SimulationResult
-from ndob.sweep.design import Design, Distribution
+from ndob.sweep.design import Design
 from ndob.sweep.samples import metric_columns
 
 FORMAT_VERSION = 1
@@ -51,7 +50,7 @@ def table_schema(design: Design, joint_names: Sequence[str]) -> pa.Schema:
         fields += [pa.field(c, kind) for c in axis.columns()]
     for p in design.parameters:
         kind = pa.int64() if p.dist == "integers" else pa.float64()
-        fields += [pa.field(c, kind) for c in Distribution.columns(p)]
+        fields += [pa.field(c, kind) for c in p.columns()]
     fields += [pa.field(c, pa.float64()) for c in metric_columns(joint_names)]
     fields += [pa.field("diverged", pa.bool_()), pa.field("error", pa.string())]
     return pa.schema(fields)
@@ -109,7 +108,9 @@ class SweepStore:
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
-                raise ConfigError(f"another sweep is writing {self.root}; wait for it or use another --out") from None
+                raise ConfigError(
+                    f"another sweep is writing {self.root}; wait for it or use another --out"
+                ) from None
             yield
 
     def open(self, fingerprint: str, header: dict[str, Any]) -> dict[str, Any]:
@@ -159,7 +160,9 @@ class SweepStore:
         for part in self.parts():
             table = self._read(part, ["sample", "case"])
             if table is not None:
-                keys.update(zip(table["sample"].to_pylist(), table["case"].to_pylist(), strict=True))
+                keys.update(
+                    zip(table["sample"].to_pylist(), table["case"].to_pylist(), strict=True)
+                )
         return keys
 
     def done_samples(self, cases: Sequence[str]) -> set[int]:
@@ -182,7 +185,9 @@ class SweepStore:
         number = int(existing[-1].stem.split("-")[1]) + 1 if existing else 0
         path = self.table_dir / f"part-{number:05d}.parquet"
         frame = pd.DataFrame(rows, columns=self.schema.names)
-        atomic_write_table(path, pa.Table.from_pandas(frame, schema=self.schema, preserve_index=False))
+        atomic_write_table(
+            path, pa.Table.from_pandas(frame, schema=self.schema, preserve_index=False)
+        )
         return path
 
     def timeseries_path(self, sample: int, case: str) -> Path:
@@ -200,7 +205,9 @@ class SweepStore:
             "joint_kinds": [str(getattr(k, "value", k)) for k in result.joint_kinds],
             "diverged": result.diverged,
             "error": result.error,
-            "metadata": {k: v for k, v in result.metadata.items() if isinstance(v, str | int | float | bool)},
+            "metadata": {
+                k: v for k, v in result.metadata.items() if isinstance(v, str | int | float | bool)
+            },
         }
         atomic_write_bytes(path.with_suffix(".json"), json.dumps(meta, indent=2).encode())
         table = pa.Table.from_pandas(result.to_dataframe().reset_index(), preserve_index=False)
@@ -219,12 +226,18 @@ class SweepStore:
         frame = frame[(frame["sample"] < n_samples) & frame["case"].isin(list(cases))]
         order = {c: k for k, c in enumerate(cases)}
         frame = frame.assign(_order=frame["case"].map(order))
-        frame = frame.sort_values(["sample", "_order"]).drop(columns="_order").reset_index(drop=True)
+        frame = (
+            frame.sort_values(["sample", "_order"]).drop(columns="_order").reset_index(drop=True)
+        )
         expected = n_samples * len(cases)
         if len(frame) != expected:
             missing = sorted(set(range(n_samples)) - set(frame["sample"]))[:5]
-            raise ConfigError(f"the sweep table has {len(frame)} of {expected} rows; missing samples {missing}…")
-        atomic_write_table(self.results_path, pa.Table.from_pandas(frame, schema=self.schema, preserve_index=False))
+            raise ConfigError(
+                f"the sweep table has {len(frame)} of {expected} rows; missing samples {missing}…"
+            )
+        atomic_write_table(
+            self.results_path, pa.Table.from_pandas(frame, schema=self.schema, preserve_index=False)
+        )
         return frame
 
 
@@ -253,9 +266,3 @@ def kept_timeseries(out_dir: str | Path) -> dict[str, list[SimulationResult]]:
     for path in sorted(Path(out_dir, "timeseries").glob("sample-*/*.parquet")):
         out.setdefault(path.stem, []).append(load_timeseries(path))
     return out
-
-
-def is_finite_row(row: pd.Series) -> bool:
-    """True when a row has finite metrics (helper for summaries)."""
-    values = row.filter(like="_error_").to_numpy(dtype=float)
-    return bool(np.isfinite(values).all())

@@ -1,0 +1,196 @@
+"""Figures of a sweep, read from its table and kept time series:
+
+- `error_bands`: the spread of the tracking error |Δq_j(t)| across samples, per joint and
+  case: the median, the 10–90 % band and the min–max envelope over time;
+- `metric_histograms`: one panel per joint, one histogram per case, of a metric
+  (log-spaced bins when the values are positive);
+- `grid_heatmap`: for a design with two grid parameters, the mean over draws of the total
+  of a metric at every grid point, one panel per case.
+
+`write_figures` writes those that apply to `OUT/figures/*.png`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ndob.models.base import JointKind, joint_units
+from ndob.results import SimulationResult
+from ndob.sweep.design import Design
+from ndob.sweep.summary import joint_columns, totals
+
+#: Below this many kept runs per case, `write_figures` reruns samples for the bands.
+MIN_BAND_RUNS = 5
+#: How many samples are rerun (not kept) when too few series were kept.
+RERUN_FOR_BANDS = 16
+
+
+def _panels(n: int, width: float = 5.2, height: float = 2.6) -> tuple[Figure, list[Any]]:
+    cols = 1 if n == 1 else 2
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False)
+    flat = [ax for row in axes for ax in row]
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    return fig, flat[:n]
+
+
+def _stack_errors(runs: Sequence[SimulationResult]) -> tuple[np.ndarray, np.ndarray]:
+    """(t of the longest run, |Δq| as (runs, time, joints), NaN after a divergence)."""
+    longest = max(runs, key=lambda r: r.t.size)
+    out = np.full((len(runs), longest.t.size, longest.n_joints), np.nan)
+    for k, run in enumerate(runs):
+        out[k, : run.t.size] = np.abs(run.position_error)
+    return longest.t, out
+
+
+def error_bands(runs: Mapping[str, Sequence[SimulationResult]], title: str = "") -> Figure:
+    """Median, 10–90 % band and min–max of |Δq_j(t)| across the runs of each case."""
+    first = next(iter(runs.values()))[0]
+    fig, axes = _panels(first.n_joints)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, (case, case_runs) in enumerate(runs.items()):
+        t, err = _stack_errors(case_runs)
+        color = colors[c % len(colors)]
+        with np.errstate(all="ignore"):
+            lo, p10, med, p90, hi = np.nanpercentile(err, [0, 10, 50, 90, 100], axis=0)
+        for j, ax in enumerate(axes):
+            ax.fill_between(t, lo[:, j], hi[:, j], color=color, alpha=0.12, lw=0)
+            ax.fill_between(t, p10[:, j], p90[:, j], color=color, alpha=0.3, lw=0)
+            ax.plot(
+                t, med[:, j], color=color, lw=1.0, label=f"{case} (median, n = {len(case_runs)})"
+            )
+    for j, ax in enumerate(axes):
+        unit = joint_units(JointKind(first.joint_kinds[j]))[0]
+        ax.set_yscale("log")
+        ax.set_ylabel(f"|Δ{first.joint_names[j]}| [{unit}]")
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title or "Tracking error across samples: median, 10–90 % band, min–max")
+    fig.tight_layout()
+    return fig
+
+
+def metric_histograms(
+    table: pd.DataFrame, metric: str = "steady_state_error", cases: Sequence[str] | None = None
+) -> Figure:
+    """Histograms of `metric` per joint, one per case; diverged and NaN rows left out."""
+    columns = joint_columns(table, metric)
+    cases = list(cases or pd.unique(table["case"]))
+    ok = table[~table["diverged"].astype(bool)]
+    fig, axes = _panels(len(columns))
+    for col, ax in zip(columns, axes, strict=True):
+        values = ok[col].to_numpy(dtype=float)
+        finite = values[np.isfinite(values)]
+        positive = finite.size > 0 and finite.min() > 0
+        if finite.size == 0:
+            bins: Any = 10
+        elif positive and finite.max() > 0:
+            bins = np.geomspace(finite.min(), finite.max() * (1 + 1e-9), 30)
+        else:
+            bins = 30
+        for case in cases:
+            data = ok.loc[ok["case"] == case, col].to_numpy(dtype=float)
+            data = data[np.isfinite(data)]
+            if data.size:
+                ax.hist(data, bins=bins, alpha=0.55, label=f"{case} (n = {data.size})")
+        if positive:
+            ax.set_xscale("log")
+        ax.set_xlabel(col)
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    if axes:
+        axes[0].legend(fontsize=7)
+    fig.suptitle(f"{metric} across samples")
+    fig.tight_layout()
+    return fig
+
+
+def grid_heatmap(table: pd.DataFrame, design: Design, metric: str = "steady_state_error") -> Figure:
+    """Mean total of `metric` over the draws at each point of a two-parameter grid."""
+    if len(design.grid) != 2 or any(len(a.columns()) != 1 for a in design.grid):
+        raise ValueError("a heat map needs exactly two scalar grid parameters")
+    (x_axis, y_axis) = design.grid
+    data = table.assign(total=totals(table, metric).where(~table["diverged"].astype(bool)))
+    cases = list(pd.unique(data["case"]))
+    fig, axes = plt.subplots(1, len(cases), figsize=(4.6 * len(cases), 3.8), squeeze=False)
+    for case, ax in zip(cases, axes[0], strict=True):
+        rows = data[data["case"] == case]
+        grid = rows.groupby([y_axis.path, x_axis.path])["total"].mean().unstack()
+        grid = grid.reindex(index=list(y_axis.values), columns=list(x_axis.values))
+        image = ax.imshow(grid.to_numpy(dtype=float), origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(
+            range(len(x_axis.values)),
+            [f"{v:g}" if isinstance(v, float) else str(v) for v in x_axis.values],
+        )
+        ax.set_yticks(
+            range(len(y_axis.values)),
+            [f"{v:g}" if isinstance(v, float) else str(v) for v in y_axis.values],
+        )
+        ax.set_xlabel(x_axis.path)
+        ax.set_ylabel(y_axis.path)
+        ax.set_title(case)
+        fig.colorbar(image, ax=ax, label=f"mean total {metric}")
+    fig.tight_layout()
+    return fig
+
+
+def band_runs(
+    out_dir: str | Path, scenario: dict[str, Any], design: Design
+) -> dict[str, list[SimulationResult]]:
+    """Kept series, or, when fewer than `MIN_BAND_RUNS` per case, the first samples rerun."""
+    from ndob.scenario.build import run_case
+    from ndob.sweep.samples import sample_scenario
+    from ndob.sweep.store import kept_timeseries
+
+    kept = kept_timeseries(out_dir)
+    if kept and min(len(v) for v in kept.values()) >= MIN_BAND_RUNS:
+        return {case: kept[case] for case in design.cases if case in kept}
+    runs: dict[str, list[SimulationResult]] = {case: [] for case in design.cases}
+    for i in range(min(design.n_samples, RERUN_FOR_BANDS)):
+        try:
+            sc = sample_scenario(scenario, design, i)
+        except ValueError:
+            continue
+        for case in design.cases:
+            runs[case].append(run_case(sc, case))
+    return {case: r for case, r in runs.items() if r}
+
+
+def write_figures(
+    out_dir: str | Path, table: pd.DataFrame, scenario: dict[str, Any], design: Design
+) -> list[Path]:
+    """Write the figures that apply to `OUT/figures/` (PNG); return their paths."""
+    folder = Path(out_dir) / "figures"
+    folder.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+
+    def save(fig: Figure, stem: str) -> None:
+        path = folder / f"{stem}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+
+    runs = band_runs(out_dir, scenario, design)
+    if runs:
+        save(
+            error_bands(runs, f"{scenario['scenario']['name']}: tracking error across samples"),
+            "error_bands",
+        )
+    for metric in ("steady_state_error", "rms_error", "max_error", "control_effort"):
+        save(metric_histograms(table, metric, design.cases), f"hist_{metric}")
+    if len(design.grid) == 2 and all(len(a.columns()) == 1 for a in design.grid):
+        save(grid_heatmap(table, design), "heatmap_steady_state_error")
+    return written
