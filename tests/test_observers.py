@@ -167,3 +167,46 @@ def test_observer_rejects_bad_gains(rotor):
         MomentumObserver.create(rotor, -2.0)
     with pytest.raises(ConfigError, match="coupling_sign"):
         PaperObserver(Scara(), 1.0, 1.0, "plus")  # type: ignore[arg-type]
+
+
+def test_implicit_update_is_stable_where_euler_is_not():
+    """A wrist-like joint (inertia 2e-3): α T / m = 5 > 2, so forward Euler diverges.
+
+    The implicit update converges to the constant disturbance, and on the SCARA (α T λ_max(M⁻¹)
+    ≈ 0.2) it stays close to Euler's answer.
+    """
+    from conftest import Rotor
+    from ndob.errors import SimulationDiverged
+
+    wrist = Rotor(inertia=2e-3)
+    law = ComputedTorque.create(wrist, 16.0, 8.0)
+    plant = RigidBodyPlant(wrist, ConstantTorque((0.01,)), step=1e-4)
+    ref = Step.create([0.0], [0.1], [0.5])
+    settings = SimulationSettings(duration=3.0, control_period=1e-3)
+    with pytest.raises(SimulationDiverged):
+        simulate(plant, DisturbanceCompensated(law, PaperObserver(wrist, 10.0, 4.0)), ref, settings)
+    implicit = PaperObserver(wrist, 10.0, 4.0, discretization="implicit", sample_time=1e-3)
+    res = simulate(plant, DisturbanceCompensated(law, implicit), ref, settings)
+    assert res.tau_hat[-1, 0] == pytest.approx(0.01, rel=1e-3)
+    assert abs(res.position_error[-1, 0]) < 1e-5
+
+    model = Scara()
+    scara_plant = RigidBodyPlant(model, ConstantTorque((1.0, -0.5, 2.0, 0.1)), step=1e-3)
+    sin_ref = Sinusoid.create([0.3, 0.2, 0.05, 0.3], [0.5, 0.3, 0.4, 0.6])
+    short = SimulationSettings(duration=2.0)
+    scara_law = ComputedTorque.create(model, 16.0, 6.0)
+    a = simulate(
+        scara_plant,
+        DisturbanceCompensated(scara_law, PaperObserver(model, 10.0, 10.0)),
+        sin_ref,
+        short,
+    )
+    b = simulate(
+        scara_plant,
+        DisturbanceCompensated(
+            scara_law, PaperObserver(model, 10.0, 10.0, discretization="implicit", sample_time=1e-3)
+        ),
+        sin_ref,
+        short,
+    )
+    assert np.abs(a.tau_hat - b.tau_hat).max() < 0.05 * np.abs(a.tau_hat).max()

@@ -81,3 +81,29 @@ def test_non_spd_gain_in_file(tmp_path):
     sc = load_scenario(write(tmp_path, MINIMAL + "\n[controller]\nkp = -3.0\n"))
     with pytest.raises(ConfigError, match="K_p must be positive definite"):
         build_case(sc, "default")
+
+
+@pytest.mark.parametrize(
+    "name", ["paper_scara", "scara_mujoco", "puma560_payload", "stanford_payload", "panda_payload"]
+)
+def test_every_bundled_scenario_builds_each_case(name):
+    sc = load_scenario(bundled_scenario(name))
+    for case in sc["cases"]:
+        built = build_case(sc, case)
+        assert built.plant.model.n_joints == built.controller.n_joints
+
+
+def test_gain_vector_of_wrong_length_names_the_problem(tmp_path):
+    sc = load_scenario(write(tmp_path, MINIMAL + "\n[controller]\nkp = [16.0, 16.0, 16.0]\n"))
+    with pytest.raises(
+        ConfigError, match=r"s\.toml \[controller\]: K_p as a diagonal must have 4 entries, got 3"
+    ):
+        build_case(sc, "default")
+
+
+def test_plant_and_controller_with_different_joint_counts(tmp_path):
+    text = MINIMAL + '\n[plant]\nmodel = "panda"\n'
+    with pytest.raises(
+        ConfigError, match="plant model has 7 joints but the controller model has 4"
+    ):
+        build_case(load_scenario(write(tmp_path, text)), "default")

@@ -54,10 +54,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _summary(metrics: dict, out: str) -> None:
+    from ndob.io.report import headline_metric
+
+    key = headline_metric(metrics)
     for name, m in metrics["cases"].items():
-        sse = ", ".join("–" if v is None else f"{v:.3g}" for v in m["steady_state_error"])
+        values = ", ".join("–" if v is None else f"{v:.3g}" for v in m[key])
         flag = "  DIVERGED" if m["diverged"] else ""
-        print(f"{name:>18}: steady-state error [{sse}]{flag}")
+        print(f"{name:>18}: {key.replace('_', ' ')} [{values}]{flag}")
     print(f"wrote {out}/report.md, metrics.json, figures and time series")
 
 

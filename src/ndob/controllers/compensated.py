@@ -63,10 +63,16 @@ class DisturbanceCompensated:
     def update(
         self, state: FloatArray, sample: Sample, torque: FloatArray, dt: float
     ) -> FloatArray:
-        """One forward-Euler step of the observer over a control period dt (documented choice).
+        """One step of the observer over a control period dt.
+
+        Observers that define `step(state, sample, torque, dt)` discretise themselves (the
+        paper's observer offers an implicit update); the others get forward Euler.
 
         Forward Euler keeps the update explicit and cheap. It is stable while every eigenvalue
         of the observer's linear part times dt stays inside (0, 2); for the paper's observer
         that is α λ_max(M⁻¹) dt < 2 (about 0.2 for the SCARA at 1 kHz).
         """
+        step = getattr(self.observer, "step", None)
+        if step is not None:  # an observer with its own documented discretisation
+            return step(state, sample, torque, dt)  # type: ignore[no-any-return]
         return state + dt * self.observer.derivative(state, sample, torque)

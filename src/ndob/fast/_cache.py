@@ -22,7 +22,7 @@ _SOURCES = (
     "kernel_models.py",
     "kernel_terms.py",
     "kernel_loop.py",
-    "kernel_batch.py",
+    "kernel_run.py",
 )
 
 

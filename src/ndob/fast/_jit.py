@@ -13,6 +13,6 @@ from __future__ import annotations
 
 from numba import njit
 
-helper = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+helper = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 entry = njit(cache=True, error_model="numpy")
 parallel_entry = njit(cache=True, error_model="numpy", parallel=True)

@@ -12,7 +12,7 @@ import numpy as np
 from ndob._validate import FloatArray
 from ndob.errors import ConfigError, SimulationDiverged
 from ndob.fast import layout as L
-from ndob.fast.kernel_loop import run_single
+from ndob.fast.kernel_run import run_loop
 from ndob.fast.lower import LoweredLoop, Unsupported, lower
 from ndob.references import Reference
 from ndob.results import SimulationResult
@@ -46,13 +46,15 @@ def failure_message(code: int, joint: int, value: float, t: float, names: tuple[
 def run_lowered(lowered: LoweredLoop) -> tuple[np.ndarray, int, int, int, float]:
     """(record (7, N+1, n), count, code, joint, value) of one lowered loop."""
     record = np.zeros((len(L.RECORDED), lowered.steps + 1, lowered.n_joints))
-    count, code, joint, value = run_single(
+    metrics = np.zeros((L.N_METRICS, lowered.n_joints))
+    count, code, joint, value = run_loop(
         lowered.ints,
         lowered.floats,
         lowered.initial_position,
         lowered.initial_velocity,
         lowered.noise(),
         record,
+        metrics,
     )
     return record, int(count), int(code), int(joint), float(value)
 

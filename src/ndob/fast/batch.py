@@ -20,7 +20,7 @@ import numpy as np
 
 from ndob.errors import ConfigError
 from ndob.fast import layout as L
-from ndob.fast.kernel_batch import run_many
+from ndob.fast.kernel_run import run_many
 from ndob.fast.lower import LoweredLoop, Unsupported, lower
 
 #: Pre-drawn noise per chunk of samples is kept below this many bytes.
@@ -151,6 +151,7 @@ def run_batch_arrays(
                 batch.initial_position[lo:hi],
                 batch.initial_velocity[lo:hi],
                 _noise(batch, lo, hi),
+                np.zeros((len(L.RECORDED), 0, n)),
                 metrics[lo:hi],
                 status[lo:hi],
                 values[lo:hi],

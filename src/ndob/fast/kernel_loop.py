@@ -12,7 +12,8 @@ At every control instant t_k = k T (k = 0..N), exactly as the Python loop:
 5. the run stops when |q| or |q̇| exceeds the bound or turns non-finite, or x does.
 
 The workspaces (`vec`, `mat`, `jac`, `pivots`, `stage`) are allocated once per run by
-`workspace`; the step functions only write into them.
+`workspace`; the step functions only write into them. The run itself (recording or
+metrics) is `ndob.fast.kernel_run.run_loop`.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import math
 
 import numpy as np
 
-from ndob.fast._jit import entry, helper
+from ndob.fast._jit import helper
 from ndob.fast.kernel_models import bias_forces, copy1, mass_matrix, matvec, solve_inplace
 from ndob.fast.kernel_terms import (
     disturbance,
@@ -99,57 +100,23 @@ def workspace(n):  # type: ignore[no-untyped-def]
 
 
 @helper
-def plant_acceleration(ints, floats, t, q, dq, tau, vec, mat, jac, pivots, out):  # type: ignore[no-untyped-def]
-    """out ← q̈ = M⁻¹(q) (τ + τ_d − C q̇ − G) of the plant; uses rows T3, T4 and mat[B]."""
-    n = q.shape[0]
+def plant_rhs(ints, floats, t, x, tau, vec, mat, jac, pivots, out):  # type: ignore[no-untyped-def]
+    """out ← ẋ = (q̇, M⁻¹(q) (τ + τ_d − C q̇ − G)) of the plant at x = (q, q̇).
+
+    Uses rows T3, T4 of `vec` and mat[B] as scratch.
+    """
+    n = tau.shape[0]
+    q, dq, acc = x[:n], x[n:], out[n:]
     plant = ints[H_PLANT]
     dist, bias = vec[V_T3], vec[V_T4]
     a = mat[M_B]
     disturbance(ints, floats, ints[H_DIST], plant, t, q, dq, jac, dist)
     bias_forces(ints, floats, plant, q, dq, a, bias)
     for j in range(n):
-        out[j] = tau[j] + dist[j] - bias[j]
+        out[j] = dq[j]
+        acc[j] = tau[j] + dist[j] - bias[j]
     mass_matrix(ints, floats, plant, q, a)
-    solve_inplace(a, out, pivots)
-
-
-@helper
-def _rhs(ints, floats, t, x, tau, vec, mat, jac, pivots, out):  # type: ignore[no-untyped-def]
-    n = tau.shape[0]
-    for j in range(n):
-        out[j] = x[n + j]
-    plant_acceleration(ints, floats, t, x[:n], x[n:], tau, vec, mat, jac, pivots, out[n:])
-
-
-@helper
-def _rk4_piece(ints, floats, t0, t1, tau, vec, mat, jac, pivots, stage):  # type: ignore[no-untyped-def]
-    """stage[X] ← RK4 over [t0, t1] with equal steps no longer than the plant step."""
-    span = t1 - t0
-    count = max(1, int(math.ceil(span / floats[ints[H_FSET] + S_STEP] - 1e-9)))
-    h = span / count
-    x, k1, k2, k3, k4, tmp = (
-        stage[X_X],
-        stage[X_K1],
-        stage[X_K2],
-        stage[X_K3],
-        stage[X_K4],
-        stage[X_TMP],
-    )
-    m = x.shape[0]
-    for i in range(count):
-        t = t0 + i * h
-        _rhs(ints, floats, t, x, tau, vec, mat, jac, pivots, k1)
-        for j in range(m):
-            tmp[j] = x[j] + (0.5 * h) * k1[j]
-        _rhs(ints, floats, t + 0.5 * h, tmp, tau, vec, mat, jac, pivots, k2)
-        for j in range(m):
-            tmp[j] = x[j] + (0.5 * h) * k2[j]
-        _rhs(ints, floats, t + 0.5 * h, tmp, tau, vec, mat, jac, pivots, k3)
-        for j in range(m):
-            tmp[j] = x[j] + h * k3[j]
-        _rhs(ints, floats, t + h, tmp, tau, vec, mat, jac, pivots, k4)
-        for j in range(m):
-            x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+    solve_inplace(a, acc, pivots)
 
 
 @helper
@@ -167,28 +134,7 @@ def _bisect(floats, lo, count, value, right):  # type: ignore[no-untyped-def]
 
 
 @helper
-def advance_plant(ints, floats, t0, t1, vec, mat, jac, pivots, stage):  # type: ignore[no-untyped-def]
-    """(q, q̇) ← the plant state at t1 from t0 with τ held, split at the breakpoints."""
-    n = ints[H_N]
-    x = stage[X_X]
-    for j in range(n):
-        x[j] = vec[V_Q, j]
-        x[n + j] = vec[V_DQ, j]
-    nb, fb = ints[H_NBREAK], ints[H_FBREAK]
-    lo = _bisect(floats, fb, nb, t0 + 1e-12, True)
-    hi = _bisect(floats, fb, nb, t1 - 1e-12, False)
-    a = t0
-    for i in range(lo, hi):
-        _rk4_piece(ints, floats, a, floats[fb + i], vec[V_TAU], vec, mat, jac, pivots, stage)
-        a = floats[fb + i]
-    _rk4_piece(ints, floats, a, t1, vec[V_TAU], vec, mat, jac, pivots, stage)
-    for j in range(n):
-        vec[V_Q, j] = x[j]
-        vec[V_DQ, j] = x[n + j]
-
-
-@helper
-def control_instant(ints, floats, k, noise, vec, mat, jac, pivots):  # type: ignore[no-untyped-def]
+def control_instant(ints, floats, k, noise, vec, mat, jac, pivots, stage):  # type: ignore[no-untyped-def]
     """Steps 1–2 at t_k: fills the measured sample, τ, τ̂_d and the recorded τ_d."""
     n = ints[H_N]
     fset = ints[H_FSET]
@@ -232,8 +178,12 @@ def control_instant(ints, floats, k, noise, vec, mat, jac, pivots):  # type: ign
         disturbance(ints, floats, ints[H_DIST], ints[H_PLANT], t, q, dq, jac, taud)
     else:
         # What the controller's model cannot see: τ_d,eff = M̂ q̈ + Ĉq̇ + Ĝ − τ.
-        acc = vec[V_T1]
-        plant_acceleration(ints, floats, t, q, dq, tau, vec, mat, jac, pivots, acc)
+        x, xdot = stage[X_TMP], stage[X_K1]
+        for j in range(n):
+            x[j] = q[j]
+            x[n + j] = dq[j]
+        plant_rhs(ints, floats, t, x, tau, vec, mat, jac, pivots, xdot)
+        acc = xdot[n:]
         mass_matrix(ints, floats, law_model, q, mat[M_A])
         matvec(mat[M_A], acc, vec[V_T2])
         bias_forces(ints, floats, law_model, q, dq, mat[M_A], taud)
@@ -259,7 +209,46 @@ def finish_instant(ints, floats, k, vec, mat, jac, pivots, stage):  # type: igno
         )  # fmt: skip
         for j in range(n):
             state[j] = state[j] + period * dstate[j]
-    advance_plant(ints, floats, t, t + period, vec, mat, jac, pivots, stage)
+    # The plant over [t, t + T] with τ held: RK4 on each piece between breakpoints.
+    t_end = t + period
+    x, k1, k2, k3, k4, tmp = (
+        stage[X_X],
+        stage[X_K1],
+        stage[X_K2],
+        stage[X_K3],
+        stage[X_K4],
+        stage[X_TMP],
+    )
+    for j in range(n):
+        x[j] = vec[V_Q, j]
+        x[n + j] = vec[V_DQ, j]
+    nb, fb = ints[H_NBREAK], ints[H_FBREAK]
+    lo = _bisect(floats, fb, nb, t + 1e-12, True)
+    hi = _bisect(floats, fb, nb, t_end - 1e-12, False)
+    tau = vec[V_TAU]
+    for piece in range(lo, hi + 1):
+        a = t if piece == lo else floats[fb + piece - 1]
+        b = t_end if piece == hi else floats[fb + piece]
+        span = b - a
+        count = max(1, int(math.ceil(span / floats[fset + S_STEP] - 1e-9)))
+        h = span / count
+        for i in range(count):
+            ti = a + i * h
+            plant_rhs(ints, floats, ti, x, tau, vec, mat, jac, pivots, k1)
+            for j in range(2 * n):
+                tmp[j] = x[j] + (0.5 * h) * k1[j]
+            plant_rhs(ints, floats, ti + 0.5 * h, tmp, tau, vec, mat, jac, pivots, k2)
+            for j in range(2 * n):
+                tmp[j] = x[j] + (0.5 * h) * k2[j]
+            plant_rhs(ints, floats, ti + 0.5 * h, tmp, tau, vec, mat, jac, pivots, k3)
+            for j in range(2 * n):
+                tmp[j] = x[j] + h * k3[j]
+            plant_rhs(ints, floats, ti + h, tmp, tau, vec, mat, jac, pivots, k4)
+            for j in range(2 * n):
+                x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+    for j in range(n):
+        vec[V_Q, j] = x[j]
+        vec[V_DQ, j] = x[n + j]
     bound = floats[fset + S_BOUND]
     for code, row in ((BAD_Q, V_Q), (BAD_DQ, V_DQ)):
         for j in range(n):
@@ -271,28 +260,3 @@ def finish_instant(ints, floats, k, vec, mat, jac, pivots, stage):  # type: igno
             if not np.isfinite(state[j]):
                 return BAD_STATE, j, state[j]
     return OK, 0, 0.0
-
-
-@entry
-def run_single(ints, floats, q0, dq0, noise, record):  # type: ignore[no-untyped-def]
-    """Run one loop, writing record[r, k, :] for the series of `layout.RECORDED`.
-
-    Returns (count, code, joint, value): the number of recorded instants and, when the
-    run diverged, which variable failed (`layout.BAD_*`), at which joint, with what value.
-    """
-    n = ints[H_N]
-    steps = record.shape[1] - 1
-    vec, mat, jac, pivots, stage = workspace(n)
-    copy1(q0, vec[V_Q])
-    copy1(dq0, vec[V_DQ])
-    rows = (V_Q, V_DQ, V_QD, V_DQD, V_TAU, V_TAUD, V_HAT)
-    for k in range(steps + 1):
-        control_instant(ints, floats, k, noise, vec, mat, jac, pivots)
-        for r in range(7):
-            copy1(vec[rows[r]], record[r, k])
-        if k == steps:
-            break
-        code, joint, value = finish_instant(ints, floats, k, vec, mat, jac, pivots, stage)
-        if code != OK:
-            return k + 1, code, joint, value
-    return steps + 1, OK, 0, 0.0

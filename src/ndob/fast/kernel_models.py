@@ -166,10 +166,24 @@ def bias_forces(ints, floats, blk, q, dq, scratch, out):  # type: ignore[no-unty
 
 
 @helper
+def _jacobian_constant_rows(kind, out):  # type: ignore[no-untyped-def]
+    """out ← the rows of the Jacobian that do not depend on q (all others zero)."""
+    fill2(out, 0.0)
+    if kind == MODEL_SCARA:
+        out[2, 2] = -1.0
+        out[5, 0] = 1.0
+        out[5, 1] = 1.0
+        out[5, 3] = -1.0
+    else:
+        for a in range(out.shape[1]):
+            out[5, a] = 1.0
+
+
+@helper
 def jacobian(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
     """out (6 × n) ← geometric Jacobian of the tool point, linear rows first."""
     f = ints[blk + 1]
-    fill2(out, 0.0)
+    _jacobian_constant_rows(ints[blk], out)
     if ints[blk] == MODEL_SCARA:
         a1, a2 = floats[f + 5], floats[f + 6]
         s1, c1 = math.sin(q[0]), math.cos(q[0])
@@ -178,10 +192,6 @@ def jacobian(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
         out[0, 1] = -a2 * s12
         out[1, 0] = a1 * c1 + a2 * c12
         out[1, 1] = a2 * c12
-        out[2, 2] = -1.0
-        out[5, 0] = 1.0
-        out[5, 1] = 1.0
-        out[5, 3] = -1.0
         return
     n = q.shape[0]
     lengths = f + 2 + n
@@ -190,12 +200,30 @@ def jacobian(ints, floats, blk, q, out):  # type: ignore[no-untyped-def]
         th += q[a]
         out[0, a] = floats[lengths + a] * math.sin(th)
         out[1, a] = floats[lengths + a] * math.cos(th)
-        out[5, a] = 1.0
     for a in range(n - 2, -1, -1):
         out[0, a] += out[0, a + 1]
         out[1, a] += out[1, a + 1]
     for a in range(n):
         out[0, a] = -out[0, a]
+
+
+@helper
+def add_wrench_torque(ints, floats, blk, q, w, jac, out):  # type: ignore[no-untyped-def]
+    """out += J(q)ᵀ w for the wrench w = floats[w:w+6].
+
+    Only rows 1–2 (in-plane force) of J depend on q for both models; without an in-plane
+    force they are not evaluated, which changes nothing (0 · J = 0 for a finite J) and
+    saves four transcendental functions per call for a vertical payload.
+    """
+    if floats[w] != 0.0 or floats[w + 1] != 0.0:
+        jacobian(ints, floats, blk, q, jac)
+    else:
+        _jacobian_constant_rows(ints[blk], jac)
+    for j in range(q.shape[0]):
+        acc = 0.0
+        for r in range(6):
+            acc += jac[r, j] * floats[w + r]
+        out[j] += acc
 
 
 @helper

@@ -22,12 +22,12 @@ import numpy as np
 
 from ndob.fast._jit import helper
 from ndob.fast.kernel_models import (
+    add_wrench_torque,
     bias_forces,
     copy1,
     coriolis_matrix,
     fill1,
     gravity,
-    jacobian,
     mass_matrix,
     matvec,
     matvec_flat,
@@ -83,13 +83,7 @@ def disturbance(ints, floats, blk, plant, t, q, dq, jac, out):  # type: ignore[n
             k = 0
             while k < m and floats[f + k] <= t:
                 k += 1
-            row = f + m + 6 * max(k - 1, 0)
-            jacobian(ints, floats, plant, q, jac)
-            for j in range(n):
-                acc = 0.0
-                for r in range(6):
-                    acc += jac[r, j] * floats[row + r]
-                out[j] += acc
+            add_wrench_torque(ints, floats, plant, q, f + m + 6 * max(k - 1, 0), jac, out)
         elif kind == DIST_CONSTANT:
             for j in range(n):
                 out[j] += floats[f + j]

@@ -188,6 +188,8 @@ def _observer(spec: _Spec, observer: object) -> int:
     if kind is NoObserver:
         return spec.i(L.OBS_NONE, 0, 0)
     if kind is PaperObserver:
+        if observer.discretization != "euler":  # type: ignore[attr-defined]
+            raise _Reject("the implicit observer update has no compiled form")
         sign = -1 if observer.coupling_sign == "corrected" else 1
         return spec.i(L.OBS_PAPER, spec.f((observer.alpha, observer.gamma)), sign)
     if kind is AccelerationObserver:
@@ -271,7 +273,7 @@ def lower(
         else as_vector(initial_position, n, "initial position")
     )
     dq0 = (
-        np.zeros(n)
+        ref0.velocity.copy()
         if initial_velocity is None
         else as_vector(initial_velocity, n, "initial velocity")
     )

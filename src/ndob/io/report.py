@@ -32,18 +32,29 @@ def _table(
     return lines
 
 
+def headline_metric(metrics: dict[str, Any]) -> str:
+    """`steady_state_error` when the reference holds still somewhere, else `rms_error`."""
+    first = next(iter(metrics["cases"].values()))
+    finite = [v for v in first["steady_state_error"] if v is not None and math.isfinite(v)]
+    return "steady_state_error" if finite else "rms_error"
+
+
 def _ratio_lines(metrics: dict[str, Any], joints: tuple[str, ...]) -> list[str]:
     cases = metrics["cases"]
     if "ctc" not in cases or "dob" not in cases:
         return []
-    a, b = cases["ctc"]["steady_state_error"], cases["dob"]["steady_state_error"]
-    per = [x / y if (x is not None and y) else float("nan") for x, y in zip(a, b, strict=True)]
-    sum_ratio = np.nansum(np.asarray(a, float)) / np.nansum(np.asarray(b, float))
+    key = headline_metric(metrics)
+    a = np.asarray([np.nan if v is None else v for v in cases["ctc"][key]], float)
+    b = np.asarray([np.nan if v is None else v for v in cases["dob"][key]], float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per = a / b
+    sum_ratio = float(np.nansum(a) / np.nansum(b)) if np.nansum(b) > 0 else float("nan")
+    label = key.replace("_", " ")
     return [
         "",
-        "Steady-state error without / with the observer, per joint: "
-        + ", ".join(f"{j} {_fmt(r)}×" for j, r in zip(joints, per, strict=True))
-        + f"; summed over the joints: {_fmt(float(sum_ratio))}×.",
+        f"{label.capitalize()} without / with the observer, per joint: "
+        + ", ".join(f"{j} {_fmt(float(r))}×" for j, r in zip(joints, per, strict=True))
+        + f"; summed over the joints: {_fmt(sum_ratio)}×.",
     ]
 
 

@@ -9,7 +9,9 @@ builds a new model (with its own Pinocchio workspace) on every call.
 | `scara_pinocchio`   | the same SCARA built by Pinocchio from a DH table             |
 | `scara_mujoco_twin` | the same SCARA from the shipped MJCF `data/scara.xml`         |
 | `puma560`           | PUMA 560, standard DH, Corke & Armstrong-Hélouvry parameters  |
+| `puma560_geared`    | the same with rotor inertias reflected through the gears      |
 | `stanford`          | Stanford arm RRPRRR, standard DH, Paul's parameters           |
+| `stanford_geared`   | the same with rotor inertias                                   |
 | `panda`             | Franka Panda URDF from example-robot-data, fingers locked     |
 | `ur5`               | UR5 URDF from example-robot-data                              |
 | `planar2r`          | two-link planar arm in a vertical plane, closed form          |
@@ -92,11 +94,25 @@ _ROBOTS = MappingProxyType(
                 lambda n: robots.puma560(),
             ),
             _entry(
+                "puma560_geared",
+                "PUMA 560 with its rotor inertias reflected through the gears (armature G²Jm)",
+                "Corke & Armstrong-Hélouvry, ICRA 1994, as in roboticstoolbox models/DH/Puma560.py",
+                "as puma560 plus G²Jm on the diagonal; the wrist is then ~0.2 kg·m², not ~1e-5",
+                lambda n: robots.puma560(motor_inertia=True),
+            ),
+            _entry(
                 "stanford",
                 "Stanford arm (RRPRRR, joint 3 prismatic), standard DH, rigid links",
                 "Paul 1981 Tables 6.5-6.6, as in roboticstoolbox models/DH/Stanford.py",
                 "g = 9.81 along -z; robots.stanford(motor_inertia=True) adds Jm",
                 lambda n: robots.stanford(),
+            ),
+            _entry(
+                "stanford_geared",
+                "Stanford arm with rotor inertias Jm added (armature)",
+                "Paul 1981 Tables 6.5-6.6, as in roboticstoolbox models/DH/Stanford.py",
+                "as stanford plus Jm on the diagonal",
+                lambda n: robots.stanford(motor_inertia=True),
             ),
             _entry(
                 "panda",

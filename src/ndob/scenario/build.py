@@ -164,13 +164,18 @@ def build_disturbance(terms: list[dict[str, Any]], model: Manipulator) -> Distur
     return total(built)
 
 
-def build_observer(case: dict[str, Any], model: Manipulator) -> Observer:
+def build_observer(case: dict[str, Any], model: Manipulator, sample_time: float) -> Observer:
     kind = case["observer"]
     if kind == "none":
         return NoObserver(model.n_joints)
     if kind == "paper":
         return PaperObserver(
-            model, float(case["alpha"]), float(case["gamma"]), case["coupling_sign"]
+            model,
+            float(case["alpha"]),
+            float(case["gamma"]),
+            case["coupling_sign"],
+            case["discretization"],
+            sample_time=sample_time,
         )
     if kind == "acceleration":
         return AccelerationObserver.create(model, case["gain"])
@@ -209,7 +214,9 @@ def build_case(scenario: dict[str, Any], name: str) -> Case:
         law = law_cls.create(ctrl_model, kp, kv)
     except ValueError as exc:
         raise ConfigError(f"{scenario['source']} [controller]: {exc}") from exc
-    controller = DisturbanceCompensated(law, build_observer(case, ctrl_model))
+    controller = DisturbanceCompensated(
+        law, build_observer(case, ctrl_model, sim["control_period"])
+    )
     limit = sim["torque_limit"]
     settings = SimulationSettings(
         duration=sim["duration"],

@@ -82,7 +82,13 @@ DISTURBANCES: dict[str, dict[str, Any]] = {
 }
 OBSERVERS: dict[str, dict[str, Any]] = {
     "none": {"observer": "none"},
-    "paper": {"observer": "paper", "alpha": 10.0, "gamma": 10.0, "coupling_sign": "corrected"},
+    "paper": {
+        "observer": "paper",
+        "alpha": 10.0,
+        "gamma": 10.0,
+        "coupling_sign": "corrected",
+        "discretization": "euler",
+    },
     "acceleration": {"observer": "acceleration", "gain": 10.0},
     "momentum": {"observer": "momentum", "gain": 10.0},
 }

@@ -64,7 +64,7 @@ def simulate_continuous(
         return np.concatenate((x[n : 2 * n], ddq, controller.derivative(x[2 * n :], sample, tau)))
 
     ref0 = reference.evaluate(0.0)
-    q0, dq0 = ref0.position.copy(), np.zeros(n)
+    q0, dq0 = ref0.position.copy(), ref0.velocity.copy()
     first = Sample(0.0, q0, dq0, np.zeros(n), ref0.position, ref0.velocity, ref0.acceleration)
     x = np.concatenate((q0, dq0, controller.initial_state(first)))
     grid = np.arange(settings.n_samples + 1) * settings.control_period

@@ -11,7 +11,8 @@ At every control instant t_k = k T (k = 0..N):
 
 Reference discontinuities need no split of the plant: the reference only reaches the plant
 through τ_k, which is constant over the interval. The initial state is q(0) = q_d(0),
-q̇(0) = 0 unless given (NOTES.md §6).
+q̇(0) = q̇_d(0) unless given: on the reference, which for square waves and steps is
+q̇(0) = 0 as NOTES.md §6 asks.
 """
 
 from __future__ import annotations
@@ -116,7 +117,7 @@ def simulate(
         else as_vector(initial_position, n, "initial position")
     )
     dq = (
-        np.zeros(n)
+        ref0.velocity.copy()
         if initial_velocity is None
         else as_vector(initial_velocity, n, "initial velocity")
     )

@@ -1,7 +1,9 @@
-"""Compiled Monte Carlo: many loops in a `prange`, metrics accumulated on the fly.
+"""The compiled runs: `run_loop` (one loop, recorded and/or metrics) and `run_many` (a prange).
 
-Nothing of a run's time series is kept: per sample only O(n) sums and, for the
-steady-state error, the plateau windows of its reference. The metrics are those of
+One function serves both the single run and the Monte Carlo so that the whole loop is
+compiled (and optimised by LLVM) once. A single run records every series; a batch sample
+keeps nothing of its time series: only O(n) sums and, for the steady-state error, the
+plateau windows of its reference. The metrics are those of
 `ndob.analysis.metrics` over the recorded instants k = 0..K−1 (K = N + 1, or fewer when the
 run diverged, as for `compute_metrics(exc.partial)`):
 
@@ -24,9 +26,9 @@ import numpy as np
 from numba import prange
 
 from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
-from ndob.fast._jit import helper, parallel_entry
+from ndob.fast._jit import entry, helper, parallel_entry
 from ndob.fast.kernel_loop import control_instant, finish_instant, workspace
-from ndob.fast.kernel_models import copy1
+from ndob.fast.kernel_models import copy1, fill1, fill2
 from ndob.fast.kernel_terms import reference
 from ndob.fast.layout import (
     H_FSET,
@@ -37,6 +39,7 @@ from ndob.fast.layout import (
     OK,
     S_PERIOD,
     V_DQ,
+    V_DQD,
     V_HAT,
     V_Q,
     V_QD,
@@ -101,43 +104,60 @@ def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
     return starts, ends, counts
 
 
-@helper
-def run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out):  # type: ignore[no-untyped-def]
-    """One loop with metrics only: out[m, j] for the rows of `layout.METRICS`.
+@entry
+def run_loop(ints, floats, q0, dq0, noise, record, out):  # type: ignore[no-untyped-def]
+    """One loop: record[r, k, :] for the series of `layout.RECORDED` (unless `record` has no
+    instants) and out[m, j] for the metrics of `layout.METRICS`.
 
-    Returns (count, code, joint, value) as `kernel_loop.run_single`.
+    Returns (count, code, joint, value): the number of recorded instants and, when the run
+    diverged, which variable failed (`layout.BAD_*`), at which joint, with what value. When
+    not recording, a diverged run is run a second time with the plateau windows of its
+    truncated reference, so the metrics are those of the partial result.
     """
     n = ints[H_N]
     steps = ints[H_STEPS]
+    recording = record.shape[1] > 0
     vec, mat, jac, pivots, stage = workspace(n)
-    copy1(q0, vec[V_Q])
-    copy1(dq0, vec[V_DQ])
     sums = np.zeros((N_METRICS, n))  # Σ Δq², max |Δq|, Σ of window means, Σ Δτ², Σ τ²
     window_sum = np.zeros(n)
     cursor = np.zeros(n, dtype=np.int64)
+    rows = (V_Q, V_DQ, V_QD, V_DQD, V_TAU, V_TAUD, V_HAT)
     recorded, code, joint, value = steps + 1, OK, 0, 0.0
-    for k in range(steps + 1):
-        control_instant(ints, floats, k, noise, vec, mat, jac, pivots)
+    for attempt in range(2):
+        starts, ends, counts = _windows(ints, floats, recorded)
+        copy1(q0, vec[V_Q])
+        copy1(dq0, vec[V_DQ])
+        fill2(sums, 0.0)
+        fill1(window_sum, 0.0)
         for j in range(n):
-            e = vec[V_QD, j] - vec[V_Q, j]
-            sums[0, j] += e * e
-            if abs(e) > sums[1, j] or math.isnan(e):
-                sums[1, j] = abs(e)
-            d = vec[V_TAUD, j] - vec[V_HAT, j]
-            sums[3, j] += d * d
-            sums[4, j] += vec[V_TAU, j] * vec[V_TAU, j]
-            i = cursor[j]
-            if i < counts[j] and starts[j, i] <= k < ends[j, i]:
-                window_sum[j] += abs(e)
-                if k == ends[j, i] - 1:
-                    sums[2, j] += window_sum[j] / (ends[j, i] - starts[j, i])
-                    window_sum[j] = 0.0
-                    cursor[j] += 1
-        if k == steps:
-            break
-        code, joint, value = finish_instant(ints, floats, k, vec, mat, jac, pivots, stage)
-        if code != OK:
-            recorded = k + 1
+            cursor[j] = 0
+        for k in range(steps + 1):
+            control_instant(ints, floats, k, noise, vec, mat, jac, pivots, stage)
+            if recording:
+                for r in range(7):
+                    copy1(vec[rows[r]], record[r, k])
+            for j in range(n):
+                e = vec[V_QD, j] - vec[V_Q, j]
+                sums[0, j] += e * e
+                if abs(e) > sums[1, j] or math.isnan(e):
+                    sums[1, j] = abs(e)
+                d = vec[V_TAUD, j] - vec[V_HAT, j]
+                sums[3, j] += d * d
+                sums[4, j] += vec[V_TAU, j] * vec[V_TAU, j]
+                i = cursor[j]
+                if i < counts[j] and starts[j, i] <= k < ends[j, i]:
+                    window_sum[j] += abs(e)
+                    if k == ends[j, i] - 1:
+                        sums[2, j] += window_sum[j] / (ends[j, i] - starts[j, i])
+                        window_sum[j] = 0.0
+                        cursor[j] += 1
+            if k == steps:
+                break
+            code, joint, value = finish_instant(ints, floats, k, vec, mat, jac, pivots, stage)
+            if code != OK:
+                recorded = k + 1
+                break
+        if code == OK or recording or attempt == 1:
             break
     for j in range(n):
         out[0, j] = math.sqrt(sums[0, j] / recorded)
@@ -148,23 +168,15 @@ def run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out):  # typ
     return recorded, code, joint, value
 
 
-@helper
-def run_sample(ints, floats, q0, dq0, noise, out):  # type: ignore[no-untyped-def]
-    """Metrics of one sample, re-running a diverged one with its truncated plateaus."""
-    starts, ends, counts = _windows(ints, floats, ints[H_STEPS] + 1)
-    result = run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out)
-    if result[1] != OK:
-        starts, ends, counts = _windows(ints, floats, result[0])
-        result = run_metrics(ints, floats, q0, dq0, noise, starts, ends, counts, out)
-    return result
-
-
 @parallel_entry
-def run_many(ints, floats, q0, dq0, noise, metrics, status, values):  # type: ignore[no-untyped-def]
-    """Samples s in parallel: metrics[s] (N_METRICS × n), status[s] = (count, code, joint)."""
+def run_many(ints, floats, q0, dq0, noise, record, metrics, status, values):  # type: ignore[no-untyped-def]
+    """Samples s in parallel: metrics[s] (N_METRICS × n), status[s] = (count, code, joint).
+
+    `record` is an empty (7, 0, n) array: a batch records nothing.
+    """
     for s in prange(ints.shape[0]):
-        count, code, joint, value = run_sample(
-            ints[s], floats[s], q0[s], dq0[s], noise[s], metrics[s]
+        count, code, joint, value = run_loop(
+            ints[s], floats[s], q0[s], dq0[s], noise[s], record, metrics[s]
         )
         status[s, 0] = count
         status[s, 1] = code
