@@ -107,3 +107,22 @@ def test_plant_and_controller_with_different_joint_counts(tmp_path):
         ConfigError, match="plant model has 7 joints but the controller model has 4"
     ):
         build_case(load_scenario(write(tmp_path, text)), "default")
+
+
+def test_declared_friction_becomes_a_friction_term(tmp_path):
+    """The PUMA's friction declared in its model becomes ndob's Stribeck term (Pinocchio's
+    dynamics ignore it); the numbers are the model's own declaration."""
+    from ndob.disturbances import StribeckFriction
+    from ndob.models import load
+
+    text = (
+        '[reference]\nkind = "sinusoid"\namplitude = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]\n'
+        'frequency = 0.2\n\n[plant]\nmodel = "puma560"\n\n[controller]\nmodel = "puma560"\n\n'
+        '[[disturbance]]\nkind = "declared_friction"\n'
+    )
+    case = build_case(load_scenario(write(tmp_path, text)), "default")
+    term = case.plant.disturbance
+    assert isinstance(term, StribeckFriction)
+    declared = load("puma560").declared_friction
+    assert term.coulomb == pytest.approx(declared.coulomb) and term.viscous == pytest.approx(declared.viscous)
+    assert max(term.coulomb) > 1.0  # the PUMA declares real (gear-reflected) friction

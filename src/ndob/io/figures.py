@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -33,6 +34,16 @@ def _grid(n: int) -> tuple[int, int]:
 
 def _units(result: SimulationResult, j: int) -> tuple[str, str]:
     return joint_units(JointKind(result.joint_kinds[j]))
+
+
+def _hide_spare(axes: Any, n: int, rows: int, cols: int) -> None:
+    """Hide unused panels; the panel above a hidden one gets the time axis labels."""
+    for k in range(n, rows * cols):
+        axes[k // cols][k % cols].set_visible(False)
+        if k >= cols:
+            above = axes[k // cols - 1][k % cols]
+            above.xaxis.set_tick_params(labelbottom=True)
+            above.set_xlabel("time [s]")
 
 
 def joint_positions_figure(
@@ -60,8 +71,7 @@ def joint_positions_figure(
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    for k in range(first.n_joints, rows * cols):
-        axes[k // cols][k % cols].set_visible(False)
+    _hide_spare(axes, first.n_joints, rows, cols)
     axes[0][0].legend(fontsize=8, loc="best")
     fig.suptitle("Joint positions")
     fig.tight_layout()
@@ -83,8 +93,7 @@ def disturbance_figure(result: SimulationResult, title: str = "Disturbance track
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    for k in range(result.n_joints, rows * cols):
-        axes[k // cols][k % cols].set_visible(False)
+    _hide_spare(axes, result.n_joints, rows, cols)
     axes[0][0].legend(fontsize=8, loc="best")
     fig.suptitle(title)
     fig.tight_layout()
