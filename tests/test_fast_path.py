@@ -74,7 +74,9 @@ def _case(name: str):  # type: ignore[no-untyped-def]
         ref = Sinusoid.create([0.3, 0.2, 0.05, 0.4], [0.5, 1.0, 0.7, 0.3], phase=0.2, offset=0.1)
         return plant, ctrl, ref, SimulationSettings(duration=1.0)
     if name == "scara-acceleration-noise":
-        plant = RigidBodyPlant(scara, DisturbanceSum((_paper_friction(4, 1e-2), payload)), step=1e-3)
+        plant = RigidBodyPlant(
+            scara, DisturbanceSum((_paper_friction(4, 1e-2), payload)), step=1e-3
+        )
         law = ComputedTorque.create(scara, [16.0, 20.0, 25.0, 16.0], 6.0)
         ctrl = DisturbanceCompensated(law, AccelerationObserver.create(scara, 5.0))
         ref = Step.create([0.0, 0.1, 0.0, 0.0], [0.4, -0.2, 0.1, 0.3], [0.1, 0.2, 0.3, 0.05])
@@ -95,15 +97,21 @@ def _case(name: str):  # type: ignore[no-untyped-def]
             StepTorque(0.3, (0.0,), (1.0, 0.5, -2.0, 0.1)),
             SinusoidalTorque((0.3,), (2.0, 1.0, 3.0, 0.5), phase=(0.1,)),
         )
-        plant = RigidBodyPlant(heavy, DisturbanceSum((_paper_friction(4, 5e-3), *torques)), step=1e-3)
+        plant = RigidBodyPlant(
+            heavy, DisturbanceSum((_paper_friction(4, 5e-3), *torques)), step=1e-3
+        )
         law = PDGravity.create(scara, 200.0, 30.0)
         ctrl = DisturbanceCompensated.without_observer(law)
         ref = SquareWave.create([0.2, 0.2, 0.05, 0.2], 0.4, offset=0.1)
         return plant, ctrl, ref, SimulationSettings(duration=1.0)
     if name == "planar3-paper-noise":
         arm = planar_nr(3)
-        wrench = EndEffectorWrench(times=(0.0, 0.3), wrenches=((1.0, -4.0, 0.0), (0.5, -2.0, 0.0, 0.0, 0.0, 0.2)))
-        plant = RigidBodyPlant(arm, DisturbanceSum((_paper_friction(3), wrench)), step=5e-4)
+        wrench = EndEffectorWrench(
+            times=(0.0, 0.3), wrenches=((1.0, -4.0, 0.0), (0.5, -2.0, 0.0, 0.0, 0.0, 0.2))
+        )
+        # Smoothed sgn: with the exact one, a joint at rest turns 1-ulp differences between the
+        # paths' planar M(q) (matrix products vs suffix sums) into a stick-slip jump.
+        plant = RigidBodyPlant(arm, DisturbanceSum((_paper_friction(3, 1e-2), wrench)), step=5e-4)
         law = ComputedTorque.create(arm, 25.0, 10.0)
         ctrl = DisturbanceCompensated(law, PaperObserver(arm, 5.0, 4.0))
         ref = Quintic.create([0.3, -0.2, 0.1], [0.8, 0.4, -0.5], t_start=0.0, duration=0.6)
@@ -153,8 +161,12 @@ def _assert_same(python, compiled, atol: float = ATOL) -> None:  # type: ignore[
     assert compiled.t.shape == python.t.shape
     np.testing.assert_array_equal(compiled.t, python.t)
     for name in SERIES:
-        np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0, atol=atol, err_msg=name)
-    np.testing.assert_allclose(compiled.lyapunov, python.lyapunov, rtol=0, atol=atol, equal_nan=True)
+        np.testing.assert_allclose(
+            getattr(compiled, name), getattr(python, name), rtol=0, atol=atol, err_msg=name
+        )
+    np.testing.assert_allclose(
+        compiled.lyapunov, python.lyapunov, rtol=0, atol=atol, equal_nan=True
+    )
     assert compiled.joint_names == python.joint_names
     assert compiled.joint_kinds == python.joint_kinds
     assert compiled.metadata == {**python.metadata, "path": "compiled"}
@@ -170,11 +182,19 @@ def test_compiled_matches_python(runs, name: str) -> None:  # type: ignore[no-un
 def test_cases_cover_every_component() -> None:
     parts = [_case(name) for name in CASES]
     models = {type(p.model).__name__ for p, *_ in parts}
-    observers = {(type(c.observer).__name__, getattr(c.observer, "coupling_sign", "")) for _, c, _, _ in parts}
+    observers = {
+        (type(c.observer).__name__, getattr(c.observer, "coupling_sign", ""))
+        for _, c, _, _ in parts
+    }
     laws = {type(c.law).__name__ for _, c, _, _ in parts}
     refs = {type(r).__name__ for _, _, r, _ in parts}
     assert models == {"Scara", "PlanarArm"}
-    assert {o for o, _ in observers} == {"NoObserver", "PaperObserver", "AccelerationObserver", "MomentumObserver"}
+    assert {o for o, _ in observers} == {
+        "NoObserver",
+        "PaperObserver",
+        "AccelerationObserver",
+        "MomentumObserver",
+    }
     assert {("PaperObserver", "corrected"), ("PaperObserver", "printed")} <= observers
     assert laws == {"ComputedTorque", "PDGravity"}
     assert refs == {"SquareWave", "Step", "Sinusoid", "Quintic"}
@@ -187,8 +207,9 @@ def test_cases_cover_every_component() -> None:
 
 def test_saturation_and_noise_are_active(runs) -> None:  # type: ignore[no-untyped-def]
     _, saturated = runs["scara-momentum-saturated"]
-    assert np.any(np.abs(saturated.tau[:, 3]) == 2.0)
-    python, noisy = runs["scara-acceleration-noise"]
+    limit = np.array(_case("scara-momentum-saturated")[3].torque_limit)
+    assert np.mean(np.abs(saturated.tau) == limit) > 0.01
+    _, noisy = runs["scara-acceleration-noise"]
     quiet = fast.simulate_compiled(*_with(_case("scara-acceleration-noise"), noise=SensorNoise()))
     assert np.max(np.abs(quiet.q - noisy.q)) > 1e-6
 
@@ -218,12 +239,17 @@ def test_divergence_raises_the_same_in_both_paths() -> None:
 def test_initial_state_override_matches() -> None:
     plant, ctrl, ref, settings = _with(_case("planar2-acceleration-pdg"), duration=0.3)
     kwargs = {"initial_position": [0.1, -0.2], "initial_velocity": [0.5, 0.0]}
-    _assert_same(simulate(plant, ctrl, ref, settings, **kwargs), fast.simulate_compiled(plant, ctrl, ref, settings, **kwargs))
+    _assert_same(
+        simulate(plant, ctrl, ref, settings, **kwargs),
+        fast.simulate_compiled(plant, ctrl, ref, settings, **kwargs),
+    )
 
 
 def _close(batch: dict, single: dict) -> None:  # type: ignore[type-arg]
     for key, value in single.items():
-        np.testing.assert_allclose(batch[key], value, rtol=BATCH_RTOL, atol=1e-300, equal_nan=True, err_msg=key)
+        np.testing.assert_allclose(
+            batch[key], value, rtol=BATCH_RTOL, atol=1e-300, equal_nan=True, err_msg=key
+        )
 
 
 def test_batch_metrics_equal_compute_metrics(runs) -> None:  # type: ignore[no-untyped-def]
@@ -237,7 +263,9 @@ def test_batch_metrics_equal_compute_metrics(runs) -> None:  # type: ignore[no-u
             python, compiled = runs[name]
             _close(metrics, compute_metrics(compiled).to_dict())
             for key, value in compute_metrics(python).to_dict().items():
-                np.testing.assert_allclose(metrics[key], value, rtol=1e-9, atol=1e-12, equal_nan=True)
+                np.testing.assert_allclose(
+                    metrics[key], value, rtol=1e-9, atol=1e-12, equal_nan=True
+                )
             assert metrics["diverged"] is False
             assert metrics["recorded"] == len(compiled.t)
 
@@ -253,7 +281,13 @@ def test_batch_of_parameter_samples_on_one_and_all_threads() -> None:
         items.append((dataclasses.replace(plant, disturbance=disturbance), ctrl, ref, settings))
     one = fast.run_batch_arrays(items, threads=1)
     every = fast.run_batch_arrays(items)
-    for name in ("rms_error", "max_error", "steady_state_error", "disturbance_rms_error", "control_effort"):
+    for name in (
+        "rms_error",
+        "max_error",
+        "steady_state_error",
+        "disturbance_rms_error",
+        "control_effort",
+    ):
         np.testing.assert_array_equal(getattr(one, name), getattr(every, name))
     for s in (0, 5):
         single = fast.simulate_compiled(*items[s])
@@ -284,7 +318,9 @@ def test_unsupported_configurations_give_reasons() -> None:
     nonlinear = NonlinearObserver(model, lambda q, dq: 10.0 * np.eye(4), lambda q, dq: dq)
     ok, reason = fast.supports(plant, DisturbanceCompensated(ctrl.law, nonlinear), ref, settings)
     assert not ok and "NonlinearObserver" in reason
-    ok, reason = fast.supports(dataclasses.replace(plant, integrator="solve_ivp"), ctrl, ref, settings)
+    ok, reason = fast.supports(
+        dataclasses.replace(plant, integrator="solve_ivp"), ctrl, ref, settings
+    )
     assert not ok and "solve_ivp" in reason
     with pytest.raises(ConfigError, match="NonlinearObserver"):
         fast.simulate_compiled(plant, DisturbanceCompensated(ctrl.law, nonlinear), ref, settings)

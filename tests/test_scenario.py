@@ -124,5 +124,7 @@ def test_declared_friction_becomes_a_friction_term(tmp_path):
     term = case.plant.disturbance
     assert isinstance(term, StribeckFriction)
     declared = load("puma560").declared_friction
-    assert term.coulomb == pytest.approx(declared.coulomb) and term.viscous == pytest.approx(declared.viscous)
+    assert term.coulomb == pytest.approx(declared.coulomb) and term.viscous == pytest.approx(
+        declared.viscous
+    )
     assert max(term.coulomb) > 1.0  # the PUMA declares real (gear-reflected) friction

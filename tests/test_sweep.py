@@ -68,7 +68,9 @@ def write_scenario(
     return file
 
 
-def monte_carlo(folder: Path, samples: int = 6, chunk: int = 2, keep: str = "[]", **kw: object) -> Path:
+def monte_carlo(
+    folder: Path, samples: int = 6, chunk: int = 2, keep: str = "[]", **kw: object
+) -> Path:
     return write_scenario(folder, MONTE_CARLO.format(samples=samples, chunk=chunk, keep=keep), **kw)  # type: ignore[arg-type]
 
 
@@ -138,13 +140,19 @@ def test_sample_generator_is_the_spawned_child(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("entry", "message"),
     [
-        ('"controller.kq" = { dist = "uniform", low = 1, high = 2 }', r"'controller\.kq'.*no key 'kq'"),
+        (
+            '"controller.kq" = { dist = "uniform", low = 1, high = 2 }',
+            r"'controller\.kq'.*no key 'kq'",
+        ),
         ('"controller.kp" = { dist = "normal", mean = 16, std = -1 }', "std must be non-negative"),
         ('"controller.kp" = { dist = "uniform", low = 2, high = 2 }', "low must be less than high"),
         ('"controller.kp" = { dist = "loguniform", low = 0, high = 2 }', "0 < low"),
         ('"controller.kp" = { dist = "gamma", low = 1, high = 2 }', "dist = 'gamma' is not one of"),
         ('"controller.kp" = { dist = "uniform", low = 1, hi = 2 }', "unknown key 'hi'"),
-        ('"disturbance.5.coulomb" = { dist = "uniform", low = 1, high = 2 }', "2 \\[\\[disturbance\\]\\]"),
+        (
+            '"disturbance.5.coulomb" = { dist = "uniform", low = 1, high = 2 }',
+            "2 \\[\\[disturbance\\]\\]",
+        ),
         ('"cases.nope.alpha" = { dist = "uniform", low = 1, high = 2 }', "no case 'nope'"),
         ('"simulation.integrator" = { dist = "uniform", low = 1, high = 2 }', "not numeric"),
         ('"cases.dob.observer" = { dist = "uniform", low = 1, high = 2 }', "cannot be swept"),
@@ -165,11 +173,17 @@ def test_design_errors_name_the_problem(tmp_path: Path, entry: str, message: str
 @pytest.mark.parametrize(
     ("sweep", "message"),
     [
-        ('[sweep]\nsamples = 0\n[sweep.parameters]\n"controller.kp" = { dist = "uniform", low = 1, high = 2 }\n', "samples = 0"),
+        (
+            '[sweep]\nsamples = 0\n[sweep.parameters]\n"controller.kp" = { dist = "uniform", low = 1, high = 2 }\n',
+            "samples = 0",
+        ),
         ("[sweep]\nsamples = 0\n", "samples = 0"),
-        ('[sweep]\nsamples = 2\n[sweep.grid]\n"controller.kp" = ["high"]\n', r"\[controller\]: key 'kp'"),
+        (
+            '[sweep]\nsamples = 2\n[sweep.grid]\n"controller.kp" = ["high"]\n',
+            r"\[controller\]: key 'kp'",
+        ),
         ('[sweep]\nsamples = 2\n[sweep.grid]\n"controller.kp" = []\n', "non-empty list"),
-        ("[sweep]\nsamples = 2\nkeep_timeseries = [5]\n", "keep_timeseries entry 5"),
+        ("[sweep]\nsamples = 2\nkeep_timeseries = [-1]\n", "keep_timeseries entry -1"),
         ('[sweep]\nsamples = 2\ncases = ["dob", "ghost"]\n', "no case 'ghost'"),
         ("[sweep]\nsamples = 2\nchunk_size = 0\n", "chunk_size must be at least 1"),
         ("[sweep]\nsamples = 2\nwhatever = 1\n", "unknown key 'whatever'"),
@@ -244,9 +258,19 @@ def test_resume_skips_written_samples_and_rejects_another_design(tmp_path: Path)
 
 def test_kill_and_resume(tmp_path: Path) -> None:
     """SIGKILL a real sweep process mid-run; the rerun completes it without recomputing."""
-    file = monte_carlo(tmp_path, samples=40, chunk=2, path="python", duration=0.3)
+    file = monte_carlo(tmp_path, samples=30, chunk=2, path="python", duration=0.2)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "ndob.cli", "sweep", str(file), "--out", str(out), "--workers", "2"]
+    command = [
+        sys.executable,
+        "-m",
+        "ndob.cli",
+        "sweep",
+        str(file),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+    ]
     env = {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
@@ -259,19 +283,26 @@ def test_kill_and_resume(tmp_path: Path) -> None:
     assert proc.returncode == -signal.SIGKILL
     assert not (out / "results.parquet").exists()
     time.sleep(1.5)  # orphaned pool workers notice the dead parent and exit
-    before = {p: (p.stat().st_mtime_ns, p.stat().st_ino) for p in (out / "table").glob("part-*.parquet")}
+    before = {
+        p: (p.stat().st_mtime_ns, p.stat().st_ino) for p in (out / "table").glob("part-*.parquet")
+    }
     done = sum(len(pd.read_parquet(p)) for p in before) // 2
-    assert 0 < done < 40
-    finished = subprocess.run(command + ["--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    assert 0 < done < 30
+    finished = subprocess.run(
+        [*command, "--quiet"], env=env, capture_output=True, text=True, timeout=300
+    )
     assert finished.returncode == 0, finished.stderr
     table = pd.read_parquet(out / "results.parquet")
-    assert len(table) == 80
-    assert table.groupby("sample")["case"].apply(list).eq(["ctc", "dob"]).all()
-    assert sorted(table["sample"].unique()) == list(range(40))
+    assert len(table) == 60
+    assert all(cases == ["ctc", "dob"] for cases in table.groupby("sample")["case"].apply(list))
+    assert sorted(table["sample"].unique()) == list(range(30))
     for part, stamp in before.items():
         assert (part.stat().st_mtime_ns, part.stat().st_ino) == stamp
     runs = json.loads((out / "sweep.json").read_text())["runs"]
-    assert runs[-1]["reused_samples"] >= done and runs[-1]["computed_samples"] == 40 - runs[-1]["reused_samples"]
+    assert (
+        runs[-1]["reused_samples"] >= done
+        and runs[-1]["computed_samples"] == 30 - runs[-1]["reused_samples"]
+    )
     assert not list(out.rglob("*.tmp-*"))
 
 
@@ -285,6 +316,23 @@ def test_dask_local_cluster_gives_the_local_table(tmp_path: Path) -> None:
     assert runs[0]["executor"] == "dask"
 
 
+def test_dask_scheduler_address(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    file = monte_carlo(tmp_path, samples=2, chunk=1)
+    local = run_sweep(file, tmp_path / "local", workers=1, quiet=True)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        remote = run_sweep(
+            file, tmp_path / "remote", executor="dask", scheduler=address, quiet=True
+        )
+    pd.testing.assert_frame_equal(local, remote)
+    with pytest.raises(ConfigError, match="exactly one of"):
+        run_sweep(file, tmp_path / "x", executor="dask", scheduler=address, dask_local=2)
+
+
 def test_diverging_and_invalid_samples_are_rows(tmp_path: Path) -> None:
     sweep = """
 [sweep]
@@ -293,11 +341,14 @@ seed = 3
 cases = ["ctc", "dob"]
 [sweep.grid]
 "controller.kp" = [16.0, 1e8]
+"plant.mass_scale" = [1.0, -1.0]
 [sweep.parameters]
-"plant.mass_scale" = { dist = "normal", mean = 0.0, std = 1.0 }
+"cases.dob.alpha" = { dist = "uniform", low = 5.0, high = 15.0 }
 """
-    table = run_sweep(write_scenario(tmp_path, sweep, duration=0.2), tmp_path / "out", workers=1, quiet=True)
-    assert len(table) == 8
+    table = run_sweep(
+        write_scenario(tmp_path, sweep, duration=0.2), tmp_path / "out", workers=1, quiet=True
+    )
+    assert len(table) == 16
     kp = table["controller.kp"]
     good = table["plant.mass_scale"] > 0
     diverged = table[(kp == 1e8) & good]
@@ -309,7 +360,9 @@ cases = ["ctc", "dob"]
     assert invalid["rms_error_q1"].isna().all()
 
 
-def test_cli_sweep_writes_table_figures_and_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_sweep_writes_table_figures_and_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     sweep = """
 [sweep]
 samples = 1
@@ -328,12 +381,21 @@ chunk_size = 3
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) == 12 and table["sample"].nunique() == 6
     names = {p.name for p in (out / "figures").glob("*.png")}
-    assert {"error_bands.png", "hist_steady_state_error.png", "heatmap_steady_state_error.png"} <= names
+    assert {
+        "error_bands.png",
+        "hist_steady_state_error.png",
+        "heatmap_steady_state_error.png",
+    } <= names
     assert len(list((out / "timeseries").glob("sample-*/*.parquet"))) == 12
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["cases"]) == {"ctc", "dob"} and "dob<ctc" in summary["versus"]
     # Bad input is one line and status 2.
-    assert main(["sweep", str(file), "--out", str(out), "--scheduler", "tcp://x:1", "--dask-local", "2"]) == 2
+    assert (
+        main(
+            ["sweep", str(file), "--out", str(out), "--scheduler", "tcp://x:1", "--dask-local", "2"]
+        )
+        == 2
+    )
     assert "either --scheduler or --dask-local" in capsys.readouterr().err
 
 
@@ -349,3 +411,17 @@ def test_progress_lines_and_quiet() -> None:
     quiet.update(10)
     quiet.close()
     assert silent.getvalue() == ""
+
+
+def test_progress_bar_on_a_terminal() -> None:
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    stream = Terminal()
+    progress = Progress(8, stream=stream)
+    progress.update(2)
+    progress.update(6)
+    progress.close()
+    text = stream.getvalue()
+    assert text.count("\r[") == 2 and "8/8 samples" in text and "ETA" in text and "/s" in text

@@ -1,11 +1,12 @@
-"""The two numba decorators of the kernels (fastmath stays off so results match Python).
+"""The numba decorators of the kernels (fastmath stays off so results match Python).
 
 - `helper`: a function called only from other kernels. No CPython or C wrapper is
-  generated: each wrapper would otherwise be linked into, and re-optimised with, every
-  caller, which made the first compilation several times slower.
-- `entry`: a kernel called from Python.
+  generated (each would be linked into, and re-optimised with, every caller). Helpers are
+  not inlined by numba (`inline="always"` multiplied the compile time); LLVM inlines the
+  small ones.
+- `entry`: a kernel called from Python; `parallel_entry` the same with `prange`.
 
-Both use numpy's error model: a division by zero gives inf or NaN, as in the Python loop,
+All use numpy's error model: a division by zero gives inf or NaN, as in the Python loop,
 instead of raising.
 """
 
@@ -13,6 +14,8 @@ from __future__ import annotations
 
 from numba import njit
 
-helper = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
-entry = njit(cache=True, error_model="numpy")
-parallel_entry = njit(cache=True, error_model="numpy", parallel=True)
+_OPTIONS = {"cache": True, "error_model": "numpy"}
+
+helper = njit(**_OPTIONS, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+entry = njit(**_OPTIONS)
+parallel_entry = njit(**_OPTIONS, parallel=True)

@@ -27,13 +27,12 @@ from numba import prange
 
 from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
 from ndob.fast._jit import entry, helper, parallel_entry
-from ndob.fast.kernel_loop import control_instant, finish_instant, workspace
-from ndob.fast.kernel_models import copy1, fill1, fill2
+from ndob.fast.kernel_loop import control_instant, finish_instant
+from ndob.fast.kernel_models import copy, vec, workspace
 from ndob.fast.kernel_terms import reference
 from ndob.fast.layout import (
     H_FSET,
     H_N,
-    H_REF,
     H_STEPS,
     N_METRICS,
     OK,
@@ -57,7 +56,8 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
     """
     n = ints[H_N]
     period = floats[ints[H_FSET] + S_PERIOD]
-    pos, vel, acc = np.zeros(n), np.zeros(n), np.zeros(n)
+    w = workspace(n)
+    pos, vel = vec(n, V_QD), vec(n, V_DQD)
     prev = np.zeros(n)
     begin = np.zeros(n, dtype=np.int64)
     for j in range(n):
@@ -65,13 +65,13 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
         counts[j] = 0
     for k in range(count + 1):
         if k < count:
-            reference(ints, floats, ints[H_REF], k * period, pos, vel, acc)
+            reference(ints, floats, w, k * period)
         for j in range(n):
             if k < count:
-                step = 0.0 if k == 0 else pos[j] - prev[j]
+                step = 0.0 if k == 0 else w[pos + j] - prev[j]
                 new = k == 0 or step != 0.0
-                still = (k == 0 or step == 0.0) and vel[j] == 0.0
-                holding = still or (new and vel[j] == 0.0)
+                still = (k == 0 or step == 0.0) and w[vel + j] == 0.0
+                holding = still or (new and w[vel + j] == 0.0)
                 close = begin[j] >= 0 and (not holding or new)
             else:
                 holding, close = False, begin[j] >= 0
@@ -86,7 +86,7 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
             if k < count and begin[j] < 0 and holding:
                 begin[j] = k
             if k < count:
-                prev[j] = pos[j]
+                prev[j] = w[pos + j]
 
 
 @helper
@@ -117,33 +117,36 @@ def run_loop(ints, floats, q0, dq0, noise, record, out):  # type: ignore[no-unty
     n = ints[H_N]
     steps = ints[H_STEPS]
     recording = record.shape[1] > 0
-    vec, mat, jac, pivots, stage = workspace(n)
+    w = workspace(n)
     sums = np.zeros((N_METRICS, n))  # Σ Δq², max |Δq|, Σ of window means, Σ Δτ², Σ τ²
     window_sum = np.zeros(n)
     cursor = np.zeros(n, dtype=np.int64)
     rows = (V_Q, V_DQ, V_QD, V_DQD, V_TAU, V_TAUD, V_HAT)
+    q, qd, tau, taud, hat = vec(n, V_Q), vec(n, V_QD), vec(n, V_TAU), vec(n, V_TAUD), vec(n, V_HAT)
     recorded, code, joint, value = steps + 1, OK, 0, 0.0
     for attempt in range(2):
         starts, ends, counts = _windows(ints, floats, recorded)
-        copy1(q0, vec[V_Q])
-        copy1(dq0, vec[V_DQ])
-        fill2(sums, 0.0)
-        fill1(window_sum, 0.0)
+        copy(q0, 0, w, q, n)
+        copy(dq0, 0, w, vec(n, V_DQ), n)
         for j in range(n):
+            for m in range(N_METRICS):
+                sums[m, j] = 0.0
+            window_sum[j] = 0.0
             cursor[j] = 0
         for k in range(steps + 1):
-            control_instant(ints, floats, k, noise, vec, mat, jac, pivots, stage)
+            control_instant(ints, floats, k, noise, w)
             if recording:
                 for r in range(7):
-                    copy1(vec[rows[r]], record[r, k])
+                    for j in range(n):
+                        record[r, k, j] = w[rows[r] * n + j]
             for j in range(n):
-                e = vec[V_QD, j] - vec[V_Q, j]
+                e = w[qd + j] - w[q + j]
                 sums[0, j] += e * e
                 if abs(e) > sums[1, j] or math.isnan(e):
                     sums[1, j] = abs(e)
-                d = vec[V_TAUD, j] - vec[V_HAT, j]
+                d = w[taud + j] - w[hat + j]
                 sums[3, j] += d * d
-                sums[4, j] += vec[V_TAU, j] * vec[V_TAU, j]
+                sums[4, j] += w[tau + j] * w[tau + j]
                 i = cursor[j]
                 if i < counts[j] and starts[j, i] <= k < ends[j, i]:
                     window_sum[j] += abs(e)
@@ -153,7 +156,7 @@ def run_loop(ints, floats, q0, dq0, noise, record, out):  # type: ignore[no-unty
                         cursor[j] += 1
             if k == steps:
                 break
-            code, joint, value = finish_instant(ints, floats, k, vec, mat, jac, pivots, stage)
+            code, joint, value = finish_instant(ints, floats, k, w)
             if code != OK:
                 recorded = k + 1
                 break

@@ -24,14 +24,17 @@ from ndob.fast._jit import helper
 from ndob.fast.kernel_models import (
     add_wrench_torque,
     bias_forces,
-    copy1,
+    copy,
     coriolis_matrix,
-    fill1,
+    fill,
     gravity,
+    jac,
     mass_matrix,
+    mat,
     matvec,
     matvec_flat,
-    solve_inplace,
+    solve,
+    vec,
 )
 from ndob.fast.layout import (
     DIST_CONSTANT,
@@ -39,7 +42,16 @@ from ndob.fast.layout import (
     DIST_SINUSOID,
     DIST_STEP,
     DIST_WRENCH,
+    H_DIST,
+    H_LAW,
+    H_LAW_MODEL,
+    H_N,
+    H_OBS,
+    H_OBS_MODEL,
+    H_PLANT,
+    H_REF,
     LAW_COMPUTED_TORQUE,
+    M_A,
     OBS_ACCELERATION,
     OBS_MOMENTUM,
     OBS_NONE,
@@ -48,6 +60,18 @@ from ndob.fast.layout import (
     REF_SINUSOID,
     REF_SQUARE,
     REF_STEP,
+    V_DDQ,
+    V_DDQD,
+    V_DQD,
+    V_DQM,
+    V_DSTATE,
+    V_QD,
+    V_QM,
+    V_STATE,
+    V_T1,
+    V_T2,
+    V_T3,
+    V_TAU,
 )
 
 TWO_PI = 2.0 * math.pi
@@ -63,10 +87,11 @@ def _sign(v):  # type: ignore[no-untyped-def]
 
 
 @helper
-def disturbance(ints, floats, blk, plant, t, q, dq, jac, out):  # type: ignore[no-untyped-def]
-    """out ← τ_d(t, q, q̇), the sum of the terms of the block at `blk` (plant model `plant`)."""
-    n = q.shape[0]
-    fill1(out, 0.0)
+def disturbance(ints, floats, w, t, q, dq, out):  # type: ignore[no-untyped-def]
+    """w[out] ← τ_d(t, q, q̇) of the plant: the sum of its terms, in order."""
+    n = ints[H_N]
+    blk = ints[H_DIST]
+    fill(w, out, n, 0.0)
     for term in range(ints[blk]):
         kind = ints[blk + 1 + 3 * term]
         f = ints[blk + 2 + 3 * term]
@@ -74,60 +99,61 @@ def disturbance(ints, floats, blk, plant, t, q, dq, jac, out):  # type: ignore[n
         if kind == DIST_FRICTION:
             eps = floats[f]
             for j in range(n):
-                v = dq[j]
+                v = w[dq + j]
                 sgn = math.tanh(v / eps) if m == 1 else _sign(v)
                 stribeck = math.exp(-(v * v) * floats[f + 1 + 3 * n + j])
                 level = floats[f + 1 + j] * (1.0 - stribeck) + floats[f + 1 + n + j] * stribeck
-                out[j] += -(sgn * level + floats[f + 1 + 2 * n + j] * v)
+                w[out + j] += -(sgn * level + floats[f + 1 + 2 * n + j] * v)
         elif kind == DIST_WRENCH:
             k = 0
             while k < m and floats[f + k] <= t:
                 k += 1
-            add_wrench_torque(ints, floats, plant, q, f + m + 6 * max(k - 1, 0), jac, out)
+            wrench = f + m + 6 * max(k - 1, 0)
+            add_wrench_torque(ints, floats, ints[H_PLANT], w, q, wrench, jac(n), out)
         elif kind == DIST_CONSTANT:
             for j in range(n):
-                out[j] += floats[f + j]
+                w[out + j] += floats[f + j]
         elif kind == DIST_STEP:
             base = f + 1 + n if t >= floats[f] else f + 1
             for j in range(n):
-                out[j] += floats[base + j]
+                w[out + j] += floats[base + j]
         elif kind == DIST_SINUSOID:
             for j in range(n):
                 arg = TWO_PI * floats[f + n + j] * t + floats[f + 2 * n + j]
-                out[j] += floats[f + 3 * n + j] + floats[f + j] * math.sin(arg)
+                w[out + j] += floats[f + 3 * n + j] + floats[f + j] * math.sin(arg)
 
 
 @helper
-def reference(ints, floats, blk, t, pos, vel, acc):  # type: ignore[no-untyped-def]
-    """(pos, vel, acc) ← q_d(t), q̇_d(t), q̈_d(t)."""
-    n = pos.shape[0]
+def reference(ints, floats, w, t):  # type: ignore[no-untyped-def]
+    """Rows QD, DQD, DDQD ← q_d(t), q̇_d(t), q̈_d(t)."""
+    n = ints[H_N]
+    blk = ints[H_REF]
     kind = ints[blk]
     f = ints[blk + 1]
+    pos, vel, acc = vec(n, V_QD), vec(n, V_DQD), vec(n, V_DDQD)
+    fill(w, vel, n, 0.0)
+    fill(w, acc, n, 0.0)
     if kind == REF_SQUARE:
         for j in range(n):
             period = floats[f + n + j]
             phase = np.fmod(t, period)
-            if phase != 0.0 and phase < 0.0:
+            if phase < 0.0:
                 phase += period
             first = phase < 0.5 * period - 1e-12 * period
             first = first or abs(phase - period) <= 1e-12 * period
             sign = 1.0 if first else -1.0
-            pos[j] = floats[f + 2 * n + j] + sign * floats[f + j]
-            vel[j] = 0.0
-            acc[j] = 0.0
+            w[pos + j] = floats[f + 2 * n + j] + sign * floats[f + j]
     elif kind == REF_STEP:
         for j in range(n):
-            pos[j] = floats[f + n + j] if t >= floats[f + 2 * n + j] else floats[f + j]
-            vel[j] = 0.0
-            acc[j] = 0.0
+            w[pos + j] = floats[f + n + j] if t >= floats[f + 2 * n + j] else floats[f + j]
     elif kind == REF_SINUSOID:
         for j in range(n):
-            w = TWO_PI * floats[f + n + j]
-            arg = w * t + floats[f + 2 * n + j]
+            omega = TWO_PI * floats[f + n + j]
+            arg = omega * t + floats[f + 2 * n + j]
             amp = floats[f + j]
-            pos[j] = floats[f + 3 * n + j] + amp * math.sin(arg)
-            vel[j] = amp * w * math.cos(arg)
-            acc[j] = -amp * w * w * math.sin(arg)
+            w[pos + j] = floats[f + 3 * n + j] + amp * math.sin(arg)
+            w[vel + j] = amp * omega * math.cos(arg)
+            w[acc + j] = -amp * omega * omega * math.sin(arg)
     elif kind == REF_QUINTIC:
         t_start, duration = floats[f + 2 * n], floats[f + 2 * n + 1]
         tau = min(max((t - t_start) / duration, 0.0), 1.0)
@@ -136,109 +162,121 @@ def reference(ints, floats, blk, t, pos, vel, acc):  # type: ignore[no-untyped-d
         dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / duration**2.0
         for j in range(n):
             delta = floats[f + n + j] - floats[f + j]
-            pos[j] = floats[f + j] + s * delta
-            vel[j] = ds * delta
-            acc[j] = dds * delta
+            w[pos + j] = floats[f + j] + s * delta
+            w[vel + j] = ds * delta
+            w[acc + j] = dds * delta
 
 
 @helper
-def law_torque(ints, floats, blk, model, qm, dqm, qd, dqd, ddqd, t1, t2, t3, mat, out):  # type: ignore[no-untyped-def]
-    """out ← the law's torque for the measured (qm, q̇m) and the reference; t1..t3 scratch."""
-    n = qm.shape[0]
+def law_torque(ints, floats, w):  # type: ignore[no-untyped-def]
+    """Row TAU ← the law's torque for the measured sample and the reference."""
+    n = ints[H_N]
+    blk, model = ints[H_LAW], ints[H_LAW_MODEL]
     f = ints[blk + 1]
+    qm, dqm, out = vec(n, V_QM), vec(n, V_DQM), vec(n, V_TAU)
+    e, de, t3, a = vec(n, V_T1), vec(n, V_T2), vec(n, V_T3), mat(n, M_A)
     for j in range(n):
-        t1[j] = qd[j] - qm[j]  # Δq
-        t2[j] = dqd[j] - dqm[j]  # Δq̇
+        w[e + j] = w[vec(n, V_QD) + j] - w[qm + j]  # Δq
+        w[de + j] = w[vec(n, V_DQD) + j] - w[dqm + j]  # Δq̇
     if ints[blk] == LAW_COMPUTED_TORQUE:
-        matvec_flat(floats, f + n * n, t2, t3)
-        matvec_flat(floats, f, t1, out)
+        matvec_flat(floats, f + n * n, w, de, t3, n)
+        matvec_flat(floats, f, w, e, out, n)
         for j in range(n):
-            t1[j] = ddqd[j] + t3[j] + out[j]  # command q̈_d + K_v Δq̇ + K_p Δq
-        mass_matrix(ints, floats, model, qm, mat)
-        matvec(mat, t1, t3)
-        bias_forces(ints, floats, model, qm, dqm, mat, out)
+            # the command q̈_d + K_v Δq̇ + K_p Δq
+            w[e + j] = w[vec(n, V_DDQD) + j] + w[t3 + j] + w[out + j]
+        mass_matrix(ints, floats, model, w, qm, a)
+        matvec(w, a, e, t3, n)
+        bias_forces(ints, floats, model, w, qm, dqm, a, out)
         for j in range(n):
-            out[j] = t3[j] + out[j]
+            w[out + j] = w[t3 + j] + w[out + j]
     else:
-        matvec_flat(floats, f, t1, t3)
-        matvec_flat(floats, f + n * n, t2, out)
+        matvec_flat(floats, f, w, e, t3, n)
+        matvec_flat(floats, f + n * n, w, de, out, n)
         for j in range(n):
-            t3[j] = t3[j] + out[j]
-        gravity(ints, floats, model, qm, out)
+            w[t3 + j] = w[t3 + j] + w[out + j]
+        gravity(ints, floats, model, w, qm, out)
         for j in range(n):
-            out[j] = t3[j] + out[j]
+            w[out + j] = w[t3 + j] + w[out + j]
 
 
 @helper
-def observer_initial(ints, floats, blk, model, qm, dqm, mat, state):  # type: ignore[no-untyped-def]
-    """state ← x_0 from the first sample."""
+def observer_initial(ints, floats, w):  # type: ignore[no-untyped-def]
+    """Row STATE ← x_0 from the first sample."""
+    n = ints[H_N]
+    blk = ints[H_OBS]
     kind = ints[blk]
+    state, dqm = vec(n, V_STATE), vec(n, V_DQM)
     if kind == OBS_PAPER:
         alpha = floats[ints[blk + 1]]
-        for j in range(qm.shape[0]):
-            state[j] = -alpha * dqm[j]
+        for j in range(n):
+            w[state + j] = -alpha * w[dqm + j]
     elif kind == OBS_MOMENTUM:
-        mass_matrix(ints, floats, model, qm, mat)
-        matvec(mat, dqm, state)
+        a = mat(n, M_A)
+        mass_matrix(ints, floats, ints[H_OBS_MODEL], w, vec(n, V_QM), a)
+        matvec(w, a, dqm, state, n)
     else:
-        fill1(state, 0.0)
+        fill(w, state, n, 0.0)
 
 
 @helper
-def observer_estimate(ints, floats, blk, model, qm, dqm, state, t1, mat, out):  # type: ignore[no-untyped-def]
-    """out ← τ̂_d(x, sample); t1 scratch."""
+def observer_estimate(ints, floats, w, out):  # type: ignore[no-untyped-def]
+    """w[out] ← τ̂_d(x, sample); uses row T1 and matrix A."""
+    n = ints[H_N]
+    blk = ints[H_OBS]
     kind = ints[blk]
-    n = qm.shape[0]
+    state, dqm = vec(n, V_STATE), vec(n, V_DQM)
     if kind == OBS_NONE:
-        fill1(out, 0.0)
+        fill(w, out, n, 0.0)
     elif kind == OBS_PAPER:
         alpha = floats[ints[blk + 1]]
         for j in range(n):
-            out[j] = state[j] + alpha * dqm[j]
+            w[out + j] = w[state + j] + alpha * w[dqm + j]
     elif kind == OBS_ACCELERATION:
-        copy1(state, out)
+        copy(w, state, w, out, n)
     else:
-        mass_matrix(ints, floats, model, qm, mat)
-        matvec(mat, dqm, t1)
+        a, t1 = mat(n, M_A), vec(n, V_T1)
+        mass_matrix(ints, floats, ints[H_OBS_MODEL], w, vec(n, V_QM), a)
+        matvec(w, a, dqm, t1, n)
         for j in range(n):
-            t1[j] = t1[j] - state[j]
-        matvec_flat(floats, ints[blk + 1], t1, out)
+            w[t1 + j] = w[t1 + j] - w[state + j]
+        matvec_flat(floats, ints[blk + 1], w, t1, out, n)
 
 
 @helper
-def observer_derivative(
-    ints, floats, blk, model, qm, dqm, ddq, qd, dqd, tau, state, t1, t2, mat, pivots, out
-):  # type: ignore[no-untyped-def]
-    """out ← ẋ(x, sample, τ); t1, t2 scratch vectors."""
+def observer_derivative(ints, floats, w):  # type: ignore[no-untyped-def]
+    """Row DSTATE ← ẋ(x, sample, τ); uses rows T1, T2 and matrix A."""
+    n = ints[H_N]
+    blk, model = ints[H_OBS], ints[H_OBS_MODEL]
     kind = ints[blk]
-    n = qm.shape[0]
     f = ints[blk + 1]
-    if kind == OBS_NONE:
-        return
+    qm, dqm, tau, state = vec(n, V_QM), vec(n, V_DQM), vec(n, V_TAU), vec(n, V_STATE)
+    t1, t2, a, out = vec(n, V_T1), vec(n, V_T2), mat(n, M_A), vec(n, V_DSTATE)
     if kind == OBS_PAPER:
         alpha, gamma = floats[f], floats[f + 1]
         sign = float(ints[blk + 2])
-        bias_forces(ints, floats, model, qm, dqm, mat, t1)
+        bias_forces(ints, floats, model, w, qm, dqm, a, t1)
+        qd, dqd = vec(n, V_QD), vec(n, V_DQD)
         for j in range(n):
-            s = (dqd[j] - dqm[j]) + gamma * (qd[j] - qm[j])
-            out[j] = alpha * (t1[j] - tau[j] - alpha * dqm[j] - state[j]) + sign * s
-        mass_matrix(ints, floats, model, qm, mat)
-        solve_inplace(mat, out, pivots)
+            s = (w[dqd + j] - w[dqm + j]) + gamma * (w[qd + j] - w[qm + j])
+            inner = w[t1 + j] - w[tau + j] - alpha * w[dqm + j] - w[state + j]
+            w[out + j] = alpha * inner + sign * s
+        mass_matrix(ints, floats, model, w, qm, a)
+        solve(w, a, out, n)
     elif kind == OBS_ACCELERATION:
-        mass_matrix(ints, floats, model, qm, mat)
-        matvec(mat, ddq, t1)
-        bias_forces(ints, floats, model, qm, dqm, mat, t2)
+        mass_matrix(ints, floats, model, w, qm, a)
+        matvec(w, a, vec(n, V_DDQ), t1, n)
+        bias_forces(ints, floats, model, w, qm, dqm, a, t2)
         for j in range(n):
-            t1[j] = t1[j] + t2[j] - tau[j] - state[j]
-        matvec_flat(floats, f, t1, out)
-    else:
-        observer_estimate(ints, floats, blk, model, qm, dqm, state, t1, mat, t2)  # residual r
-        coriolis_matrix(ints, floats, model, qm, dqm, mat)
+            w[t1 + j] = w[t1 + j] + w[t2 + j] - w[tau + j] - w[state + j]
+        matvec_flat(floats, f, w, t1, out, n)
+    elif kind == OBS_MOMENTUM:
+        observer_estimate(ints, floats, w, t2)  # the residual r
+        coriolis_matrix(ints, floats, model, w, qm, dqm, a)
         for j in range(n):
             acc = 0.0
             for i in range(n):
-                acc += mat[i, j] * dqm[i]
-            out[j] = tau[j] + acc
-        gravity(ints, floats, model, qm, t1)
+                acc += w[a + i * n + j] * w[dqm + i]  # (Cᵀ q̇)_j
+            w[out + j] = w[tau + j] + acc
+        gravity(ints, floats, model, w, qm, t1)
         for j in range(n):
-            out[j] = out[j] - t1[j] + t2[j]
+            w[out + j] = w[out + j] - w[t1 + j] + w[t2 + j]

@@ -81,8 +81,13 @@ OBS_PAPER = 1
 OBS_ACCELERATION = 2
 OBS_MOMENTUM = 3
 
-# Rows of the per-run vector workspace `vec` (each of length n).
-V_Q = 0  # true plant state
+# The per-run workspace `w`, one float64 array (`kernel_models.workspace`):
+#
+#     vectors (N_VEC × n) | matrices (N_MAT × n², row-major) | RK4 stages (N_STAGE × 2n) | J (6 × n)
+#
+# Kernels address it by offsets (`kernel_models.vec`, `mat`, `stage`, `jac`), never by
+# views: a numpy view inside a kernel costs an atomic reference-count pair.
+V_Q = 0  # true plant state; V_Q and V_DQ are adjacent, so x = (q, q̇) is w[0:2n]
 V_DQ = 1
 V_QM = 2  # measured
 V_DQM = 3
@@ -102,19 +107,17 @@ V_T3 = 16
 V_T4 = 17
 N_VEC = 18
 
-# Slabs of the per-run matrix workspace `mat` (each n × n).
 M_A = 0
 M_B = 1
 N_MAT = 2
 
-# Rows of the RK4 stage workspace `stage` (each of length 2n).
-X_X = 0
-X_K1 = 1
-X_K2 = 2
-X_K3 = 3
-X_K4 = 4
-X_TMP = 5
-N_STAGE = 6
+X_K1 = 0
+X_K2 = 1
+X_K3 = 2
+X_K4 = 3
+X_TMP = 4
+N_STAGE = 5
+
 
 # Rows of the recorded series (same order as `ndob.results.SERIES`).
 RECORDED = ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")

@@ -16,6 +16,7 @@ from typing import Any, TextIO
 
 import pandas as pd
 
+from ndob.errors import NdobError
 from ndob.sweep.design import Design, fingerprint, parse_design
 from ndob.sweep.executors import make_executor
 from ndob.sweep.progress import Progress
@@ -50,7 +51,7 @@ def _fill_missing_timeseries(store: SweepStore, scenario: dict[str, Any], design
                     store.write_timeseries(
                         i, case, run_case(sample_scenario(scenario, design, i), case)
                     )
-                except Exception as exc:  # a bad sample has rows with its error, no series
+                except NdobError as exc:  # a bad sample has rows with its error, no series
                     print(f"ndob sweep: no time series for sample {i} ({exc})", file=sys.stderr)
 
 
@@ -79,7 +80,6 @@ def run_sweep(
     scenario = as_scenario(scenario_or_path)
     design = parse_design(scenario, samples)
     names = nominal_joint_names(scenario, design)
-    sample_scenario(scenario, design, 0)  # a bad value in every sample fails here, not N times
     store = SweepStore(out_dir, table_schema(design, names))
     runner = make_executor(executor, workers, scheduler, dask_local)
     with store.locked():
@@ -100,14 +100,16 @@ def run_sweep(
         )
         progress = Progress(design.n_samples, already, quiet, stream)
         computed = 0
-        with runner:
-            for result in runner.run(chunk_tasks(scenario, design, todo, names)):
-                # Series first: a part on disk means its chunk's series are there too.
-                for (i, case), series in result.timeseries.items():
-                    store.write_timeseries(i, case, series)
-                store.write_part(result.rows)
-                computed += len(result.indices)
-                progress.update(len(result.indices))
+        tasks = chunk_tasks(scenario, design, todo, names)
+        if tasks:
+            with runner:
+                for result in runner.run(tasks):
+                    # Series first: a part on disk means its chunk's series are there too.
+                    for (i, case), series in result.timeseries.items():
+                        store.write_timeseries(i, case, series)
+                    store.write_part(result.rows)
+                    computed += len(result.indices)
+                    progress.update(len(result.indices))
         progress.close()
         _fill_missing_timeseries(store, scenario, design)
         table = store.consolidate(design.n_samples, design.cases)

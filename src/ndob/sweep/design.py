@@ -4,7 +4,7 @@
     samples = 200                 # Monte Carlo draws (per grid point when there is a grid)
     seed = 2024                   # root of SeedSequence(seed).spawn(N)
     cases = ["ctc", "dob"]        # [] = every case of the scenario
-    keep_timeseries = [0, 1, 2]   # samples whose full time series are written
+    keep_timeseries = [0, 1, 2]   # samples whose full time series are written (>= N: ignored)
     chunk_size = 10               # samples per task and per Parquet part file
 
     [sweep.parameters]            # Monte Carlo: one distribution per parameter path
@@ -75,6 +75,7 @@ class Distribution:
     def draw(self, rng: np.random.Generator) -> Any:
         """A scalar, or a list of `size` independent draws."""
         shape = () if self.size is None else (self.size,)
+        out: np.ndarray
         if self.dist == "uniform":
             out = rng.uniform(self.a, self.b, shape)
         elif self.dist == "normal":
@@ -362,10 +363,8 @@ def parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design
     design = Design(int(sweep["seed"]), draws, parameters, grid, cases, (), sweep["chunk_size"])
     keep = sweep["keep_timeseries"]
     for i in keep:
-        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < design.n_samples:
-            raise ConfigError(
-                f"{where}: keep_timeseries entry {i!r} is not a sample index 0..{design.n_samples - 1}"
-            )
-    return Design(
-        design.seed, draws, parameters, grid, cases, tuple(sorted(set(keep))), design.chunk_size
-    )
+        if isinstance(i, bool) or not isinstance(i, int) or i < 0:
+            raise ConfigError(f"{where}: keep_timeseries entry {i!r} is not a sample index (>= 0)")
+    # Indices beyond N are kept only once --samples reaches them.
+    kept = tuple(sorted({i for i in keep if i < design.n_samples}))
+    return Design(design.seed, draws, parameters, grid, cases, kept, design.chunk_size)

@@ -126,11 +126,19 @@ def grid_heatmap(table: pd.DataFrame, design: Design, metric: str = "steady_stat
     data = table.assign(total=totals(table, metric).where(~table["diverged"].astype(bool)))
     cases = list(pd.unique(data["case"]))
     fig, axes = plt.subplots(1, len(cases), figsize=(4.6 * len(cases), 3.8), squeeze=False)
-    for case, ax in zip(cases, axes[0], strict=True):
+    means = {}
+    for case in cases:
         rows = data[data["case"] == case]
         grid = rows.groupby([y_axis.path, x_axis.path])["total"].mean().unstack()
         grid = grid.reindex(index=list(y_axis.values), columns=list(x_axis.values))
-        image = ax.imshow(grid.to_numpy(dtype=float), origin="lower", aspect="auto", cmap="viridis")
+        means[case] = grid.to_numpy(dtype=float)
+    finite = np.concatenate([m[np.isfinite(m)] for m in means.values()])
+    # One colour scale for every case, so that the panels compare.
+    vmin, vmax = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
+    for case, ax in zip(cases, axes[0], strict=True):
+        image = ax.imshow(
+            means[case], origin="lower", aspect="auto", cmap="viridis", vmin=vmin, vmax=vmax
+        )
         ax.set_xticks(
             range(len(x_axis.values)),
             [f"{v:g}" if isinstance(v, float) else str(v) for v in x_axis.values],

@@ -18,6 +18,7 @@ its row exactly.
 from __future__ import annotations
 
 import copy
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -40,6 +41,9 @@ METRICS = (
     "control_effort",
 )
 Row = dict[str, Any]
+#: One batch kernel at a time per process: a Dask worker with several threads would
+#: otherwise run several parallel kernels at once, each wanting every core.
+_KERNEL_LOCK = threading.Lock()
 
 
 def sample_generator(design: Design, i: int) -> np.random.Generator:
@@ -189,7 +193,8 @@ def _run_batch(
     for entry in batch:
         groups.setdefault((entry[2].n_joints, entry[2].steps), []).append(entry)
     for group in groups.values():
-        metrics = fast.run_batch([item for _, _, item in group], threads=threads)
+        with _KERNEL_LOCK:
+            metrics = fast.run_batch([item for _, _, item in group], threads=threads)
         for (i, case, _), m in zip(group, metrics, strict=True):
             error = None
             if m["diverged"]:

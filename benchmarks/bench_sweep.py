@@ -1,0 +1,102 @@
+"""Sweep overhead: the same N samples of the SCARA Monte Carlo through each executor, beside
+the raw compiled batch kernel on the same samples in the same run.
+
+    python benchmarks/bench_sweep.py [--samples 32] [--duration 5] [--workers N]
+
+Rows (wall-clock seconds, best of `--repeat`):
+
+- `raw batch kernel`: `ndob.fast.run_batch` over every (sample, case) loop at once, all
+  cores, objects already built and lowered (the floor);
+- `build + lower`: making those objects from the scenario (part of every executor's work);
+- `local, 1 process`: `run_sweep(workers=1)`, chunks in this process;
+- `local, N processes`: `run_sweep(workers=N)`, a spawned process pool;
+- `dask LocalCluster N`: `run_sweep(executor="dask", dask_local=N)` on loopback.
+
+Each sweep row starts from an empty output directory, so it includes writing the Parquet
+parts and the consolidated table, and for the pools the start-up of the workers (imports,
+loading numba's cached kernels).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from ndob.scenario import build_case, bundled_scenario, load_scenario
+from ndob.sweep import parse_design, run_sweep
+from ndob.sweep.executors import cores
+from ndob.sweep.samples import sample_scenario
+
+
+def best_of(repeat: int, run: Callable[[], object]) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=32)
+    parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run")
+    parser.add_argument("--workers", type=int, default=cores())
+    parser.add_argument("--chunk", type=int, default=8, help="samples per chunk")
+    parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--no-dask", action="store_true")
+    args = parser.parse_args()
+
+    from ndob import fast
+
+    scenario = load_scenario(bundled_scenario("scara_montecarlo"))
+    scenario["simulation"]["duration"] = args.duration
+    scenario["sweep"]["keep_timeseries"] = []
+    scenario["sweep"]["chunk_size"] = args.chunk
+    design = parse_design(scenario, args.samples)
+    runs = design.n_samples * len(design.cases)
+
+    def lowered() -> list[object]:
+        items = []
+        for i in range(design.n_samples):
+            sc = sample_scenario(scenario, design, i)
+            for case in design.cases:
+                c = build_case(sc, case)
+                items.append(fast.lower(c.plant, c.controller, c.reference, c.settings))
+        return items
+
+    items = lowered()
+    fast.run_batch(items[:1])  # compile or load the kernel before timing
+    rows: list[tuple[str, float]] = [
+        ("raw batch kernel", best_of(args.repeat, lambda: fast.run_batch(items, threads=cores()))),
+        ("build + lower", best_of(args.repeat, lowered)),
+    ]
+
+    def sweep(label: str, **options: object) -> None:
+        def once() -> None:
+            with tempfile.TemporaryDirectory() as out:
+                run_sweep(scenario, Path(out), samples=args.samples, quiet=True, **options)  # type: ignore[arg-type]
+
+        rows.append((label, best_of(args.repeat, once)))
+
+    sweep("local, 1 process", workers=1)
+    sweep(f"local, {args.workers} processes", workers=args.workers)
+    if not args.no_dask:
+        sweep(f"dask LocalCluster {args.workers}", executor="dask", dask_local=args.workers)
+
+    raw = rows[0][1]
+    print(
+        f"{design.n_samples} samples x {len(design.cases)} cases = {runs} runs of "
+        f"{args.duration:g} s simulated, chunks of {args.chunk}, {cores()} cores"
+    )
+    print(f"{'':<24} {'wall [s]':>9} {'runs/s':>8} {'x raw':>7} {'overhead [s]':>13}")
+    for k, (label, seconds) in enumerate(rows):
+        overhead = f"{seconds - raw:13.2f}" if k >= 2 else f"{'':>13}"
+        print(f"{label:<24} {seconds:9.2f} {runs / seconds:8.1f} {seconds / raw:7.2f} {overhead}")
+
+
+if __name__ == "__main__":
+    main()
