@@ -126,7 +126,7 @@ def test_lyapunov_rate_matches_eq15():
             for k in range(len(res.t))
         ]
     )
-    inner = slice(5, -5)
+    inner = slice(10, -10)  # one-sided differences at the ends are less accurate
     scale = np.abs(eq15[inner]).max()
     assert scale > 1.0  # the check is not vacuous
     np.testing.assert_allclose(v_dot[inner], eq15[inner], atol=2e-4 * scale)

@@ -17,5 +17,6 @@ from numba import njit
 _OPTIONS = {"cache": True, "error_model": "numpy"}
 
 helper = njit(**_OPTIONS, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+inlined = njit(**_OPTIONS, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
 entry = njit(**_OPTIONS)
 parallel_entry = njit(**_OPTIONS, parallel=True)

@@ -55,6 +55,7 @@ def run_lowered(lowered: LoweredLoop) -> tuple[np.ndarray, int, int, int, float]
         lowered.noise(),
         record,
         metrics,
+        np.zeros(L.workspace_size(lowered.n_joints)),
     )
     return record, int(count), int(code), int(joint), float(value)
 

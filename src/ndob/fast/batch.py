@@ -155,6 +155,7 @@ def run_batch_arrays(
                 metrics[lo:hi],
                 status[lo:hi],
                 values[lo:hi],
+                L.workspace_size(n),
             )
     finally:
         numba.set_num_threads(previous)

@@ -25,9 +25,8 @@ import numpy as np
 
 from ndob.fast._jit import helper
 from ndob.fast.kernel_models import (
-    bias_forces,
     copy,
-    mass_matrix,
+    dynamics,
     mat,
     matvec,
     solve,
@@ -97,11 +96,10 @@ def plant_rhs(ints, floats, w, t, x, out):  # type: ignore[no-untyped-def]
     q, dq, acc = x, x + n, out + n
     dist, bias, a, tau = vec(n, V_T3), vec(n, V_T4), mat(n, M_B), vec(n, V_TAU)
     disturbance(ints, floats, w, t, q, dq, dist)
-    bias_forces(ints, floats, plant, w, q, dq, a, bias)
+    dynamics(ints, floats, plant, w, q, dq, a, bias)
     for j in range(n):
         w[out + j] = w[dq + j]
         w[acc + j] = w[tau + j] + w[dist + j] - w[bias + j]
-    mass_matrix(ints, floats, plant, w, q, a)
     solve(w, a, acc, n)
 
 
@@ -160,9 +158,8 @@ def control_instant(ints, floats, k, noise, w):  # type: ignore[no-untyped-def]
         # What the controller's model cannot see: τ_d,eff = M̂ q̈ + Ĉq̇ + Ĝ − τ.
         law_model, xdot, a, t2 = ints[H_LAW_MODEL], stage(n, X_K1), mat(n, M_A), vec(n, V_T2)
         plant_rhs(ints, floats, w, t, q, xdot)
-        mass_matrix(ints, floats, law_model, w, q, a)
+        dynamics(ints, floats, law_model, w, q, dq, a, taud)
         matvec(w, a, xdot + n, t2, n)
-        bias_forces(ints, floats, law_model, w, q, dq, a, taud)
         for j in range(n):
             w[taud + j] = w[t2 + j] + w[taud + j] - w[tau + j]
 

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ndob.fast._jit import helper
+from ndob.fast._jit import helper, inlined
 from ndob.fast.layout import CORIOLIS_PRINTED, H_N, MODEL_SCARA, N_MAT, N_STAGE, N_VEC
 
 
@@ -190,6 +190,40 @@ def bias_forces(ints, floats, blk, w, q, dq, scratch, out):  # type: ignore[no-u
         w[out + i] = acc + w[out + i]
 
 
+@inlined
+def dynamics(ints, floats, blk, w, q, dq, m_out, b_out):  # type: ignore[no-untyped-def]
+    """w[m_out] ← M(q) and w[b_out] ← C(q, q̇) q̇ + G(q), in one call (one sin/cos for the SCARA).
+
+    Same operations as `mass_matrix` and `bias_forces`; the planar arm uses w[m_out] as the
+    scratch for C before M overwrites it.
+    """
+    if ints[blk] != MODEL_SCARA:
+        bias_forces(ints, floats, blk, w, q, dq, m_out, b_out)
+        mass_matrix(ints, floats, blk, w, q, m_out)
+        return
+    f = ints[blk + 1]
+    p1, p2, p3, p4, p5 = floats[f], floats[f + 1], floats[f + 2], floats[f + 3], floats[f + 4]
+    s2, c2 = math.sin(w[q + 1]), math.cos(w[q + 1])
+    dq0, dq1 = w[dq], w[dq + 1]
+    w[b_out + 0] = -p2 * s2 * (dq0 * dq1 + 0.5 * dq1 * dq1)
+    w[b_out + 1] = 0.5 * p2 * s2 * (dq0 * dq0)
+    w[b_out + 2] = -p4 * floats[f + 7]
+    w[b_out + 3] = 0.0
+    m12 = p3 + 0.5 * p2 * c2
+    for i in range(16):
+        w[m_out + i] = 0.0
+    w[m_out + 0] = p1 + p2 * c2
+    w[m_out + 1] = m12
+    w[m_out + 3] = -p5
+    w[m_out + 4] = m12
+    w[m_out + 5] = p3
+    w[m_out + 7] = -p5
+    w[m_out + 10] = p4
+    w[m_out + 12] = -p5
+    w[m_out + 13] = -p5
+    w[m_out + 15] = p5
+
+
 @helper
 def _jacobian_constant_rows(kind, w, out, n):  # type: ignore[no-untyped-def]
     """w[out] ← the rows of the Jacobian that do not depend on q (all others zero)."""
@@ -231,7 +265,7 @@ def jacobian(ints, floats, blk, w, q, out):  # type: ignore[no-untyped-def]
         w[out + a] = -w[out + a]
 
 
-@helper
+@inlined
 def add_wrench_torque(ints, floats, blk, w, q, wrench, jac_at, out):  # type: ignore[no-untyped-def]
     """w[out] += J(q)ᵀ ω for the wrench ω = floats[wrench : wrench + 6].
 
@@ -242,13 +276,23 @@ def add_wrench_torque(ints, floats, blk, w, q, wrench, jac_at, out):  # type: ig
     n = ints[H_N]
     if floats[wrench] != 0.0 or floats[wrench + 1] != 0.0:
         jacobian(ints, floats, blk, w, q, jac_at)
+        for j in range(n):
+            acc = 0.0
+            for r in range(6):
+                acc += w[jac_at + r * n + j] * floats[wrench + r]
+            w[out + j] += acc
+        return
+    # Only the constant rows: the SCARA's −1 (row 3, the prismatic joint) and yaw row
+    # (1, 1, 0, −1), the planar arm's yaw row of ones; each column has one such entry.
+    fz, mz = floats[wrench + 2], floats[wrench + 5]
+    if ints[blk] == MODEL_SCARA:
+        w[out + 0] += mz
+        w[out + 1] += mz
+        w[out + 2] += -fz
+        w[out + 3] += -mz
     else:
-        _jacobian_constant_rows(ints[blk], w, jac_at, n)
-    for j in range(n):
-        acc = 0.0
-        for r in range(6):
-            acc += w[jac_at + r * n + j] * floats[wrench + r]
-        w[out + j] += acc
+        for j in range(n):
+            w[out + j] += mz
 
 
 @helper
@@ -271,7 +315,7 @@ def matvec_flat(floats, a, w, x, out, n):  # type: ignore[no-untyped-def]
         w[out + i] = acc
 
 
-@helper
+@inlined
 def solve(w, a, b, n):  # type: ignore[no-untyped-def]
     """w[b] ← A⁻¹ w[b] by LU with partial pivoting (as LAPACK's gesv); destroys A at w[a].
 

@@ -26,9 +26,10 @@ import numpy as np
 from numba import prange
 
 from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
+from ndob.fast._borrow import borrow
 from ndob.fast._jit import entry, helper, parallel_entry
 from ndob.fast.kernel_loop import control_instant, finish_instant
-from ndob.fast.kernel_models import copy, vec, workspace
+from ndob.fast.kernel_models import copy, fill, vec, workspace
 from ndob.fast.kernel_terms import reference
 from ndob.fast.layout import (
     H_FSET,
@@ -105,19 +106,23 @@ def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
 
 
 @entry
-def run_loop(ints, floats, q0, dq0, noise, record, out):  # type: ignore[no-untyped-def]
+def run_loop(ints, floats, q0, dq0, noise, record, out, workspace_array):  # type: ignore[no-untyped-def]
     """One loop: record[r, k, :] for the series of `layout.RECORDED` (unless `record` has no
     instants) and out[m, j] for the metrics of `layout.METRICS`.
+
+    `workspace_array` has `layout.workspace_size(n)` entries; the caller owns it (and every
+    other argument) for the whole call, which is what lets the loop `borrow` them.
 
     Returns (count, code, joint, value): the number of recorded instants and, when the run
     diverged, which variable failed (`layout.BAD_*`), at which joint, with what value. When
     not recording, a diverged run is run a second time with the plateau windows of its
     truncated reference, so the metrics are those of the partial result.
     """
+    ints, floats, noise, w = borrow(ints), borrow(floats), borrow(noise), borrow(workspace_array)
     n = ints[H_N]
     steps = ints[H_STEPS]
     recording = record.shape[1] > 0
-    w = workspace(n)
+    fill(w, 0, w.shape[0], 0.0)
     sums = np.zeros((N_METRICS, n))  # Σ Δq², max |Δq|, Σ of window means, Σ Δτ², Σ τ²
     window_sum = np.zeros(n)
     cursor = np.zeros(n, dtype=np.int64)
@@ -172,14 +177,16 @@ def run_loop(ints, floats, q0, dq0, noise, record, out):  # type: ignore[no-unty
 
 
 @parallel_entry
-def run_many(ints, floats, q0, dq0, noise, record, metrics, status, values):  # type: ignore[no-untyped-def]
+def run_many(ints, floats, q0, dq0, noise, record, metrics, status, values, size):  # type: ignore[no-untyped-def]
     """Samples s in parallel: metrics[s] (N_METRICS × n), status[s] = (count, code, joint).
 
-    `record` is an empty (7, 0, n) array: a batch records nothing.
+    `record` is an empty (7, 0, n) array: a batch records nothing; `size` is the
+    workspace size.
     """
     for s in prange(ints.shape[0]):
+        w = np.zeros(size)
         count, code, joint, value = run_loop(
-            ints[s], floats[s], q0[s], dq0[s], noise[s], record, metrics[s]
+            ints[s], floats[s], q0[s], dq0[s], noise[s], record, metrics[s], w
         )
         status[s, 0] = count
         status[s, 1] = code

@@ -20,12 +20,12 @@ import math
 
 import numpy as np
 
-from ndob.fast._jit import helper
+from ndob.fast._jit import helper, inlined
 from ndob.fast.kernel_models import (
     add_wrench_torque,
-    bias_forces,
     copy,
     coriolis_matrix,
+    dynamics,
     fill,
     gravity,
     jac,
@@ -86,7 +86,7 @@ def _sign(v):  # type: ignore[no-untyped-def]
     return v  # 0 → 0, NaN → NaN, like numpy.sign
 
 
-@helper
+@inlined
 def disturbance(ints, floats, w, t, q, dq, out):  # type: ignore[no-untyped-def]
     """w[out] ← τ_d(t, q, q̇) of the plant: the sum of its terms, in order."""
     n = ints[H_N]
@@ -184,9 +184,8 @@ def law_torque(ints, floats, w):  # type: ignore[no-untyped-def]
         for j in range(n):
             # the command q̈_d + K_v Δq̇ + K_p Δq
             w[e + j] = w[vec(n, V_DDQD) + j] + w[t3 + j] + w[out + j]
-        mass_matrix(ints, floats, model, w, qm, a)
+        dynamics(ints, floats, model, w, qm, dqm, a, out)
         matvec(w, a, e, t3, n)
-        bias_forces(ints, floats, model, w, qm, dqm, a, out)
         for j in range(n):
             w[out + j] = w[t3 + j] + w[out + j]
     else:
@@ -254,18 +253,16 @@ def observer_derivative(ints, floats, w):  # type: ignore[no-untyped-def]
     if kind == OBS_PAPER:
         alpha, gamma = floats[f], floats[f + 1]
         sign = float(ints[blk + 2])
-        bias_forces(ints, floats, model, w, qm, dqm, a, t1)
+        dynamics(ints, floats, model, w, qm, dqm, a, t1)
         qd, dqd = vec(n, V_QD), vec(n, V_DQD)
         for j in range(n):
             s = (w[dqd + j] - w[dqm + j]) + gamma * (w[qd + j] - w[qm + j])
             inner = w[t1 + j] - w[tau + j] - alpha * w[dqm + j] - w[state + j]
             w[out + j] = alpha * inner + sign * s
-        mass_matrix(ints, floats, model, w, qm, a)
         solve(w, a, out, n)
     elif kind == OBS_ACCELERATION:
-        mass_matrix(ints, floats, model, w, qm, a)
+        dynamics(ints, floats, model, w, qm, dqm, a, t2)
         matvec(w, a, vec(n, V_DDQ), t1, n)
-        bias_forces(ints, floats, model, w, qm, dqm, a, t2)
         for j in range(n):
             w[t1 + j] = w[t1 + j] + w[t2 + j] - w[tau + j] - w[state + j]
         matvec_flat(floats, f, w, t1, out, n)

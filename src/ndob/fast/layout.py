@@ -119,6 +119,11 @@ X_TMP = 4
 N_STAGE = 5
 
 
+def workspace_size(n: int) -> int:
+    """Entries of the workspace for n joints (the same as `kernel_models.workspace`)."""
+    return N_VEC * n + N_MAT * n * n + N_STAGE * 2 * n + 6 * n
+
+
 # Rows of the recorded series (same order as `ndob.results.SERIES`).
 RECORDED = ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")
 
