@@ -145,10 +145,10 @@ def print_single(results: dict[float, dict[str, float]], duration: float, python
             row = f"{step * 1e3:>8g}ms | {label:<42} | {per:>12.3f} | {per * duration:>10.1f}"
             print(f"{row} | {ratio:>10.0f}")
     single = results[1e-3]["compiled"] * duration * 1e3
-    verdict = "meets" if single < TARGET_SINGLE_MS and duration >= 10 else "(see duration)"
+    verdict = ("meets it" if single < TARGET_SINGLE_MS else "misses it") if duration >= 10 else ""
     print(
         f"target: one 10 s simulation < {TARGET_SINGLE_MS:g} ms warm at plant step 1 ms: "
-        f"{duration:g} s took {single:.1f} ms, {verdict}"
+        f"{duration:g} s took {single:.1f} ms {verdict}"
     )
 
 

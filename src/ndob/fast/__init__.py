@@ -9,7 +9,14 @@ with the same generator calls):
 - `supports(plant, controller, reference, settings) -> (bool, reason)`;
 - `simulate_compiled(...) -> SimulationResult`, the same contract as `simulate`;
 - `run_batch(items, threads=None) -> list[dict]`: a Monte Carlo over many loops in a
-  parallel `prange`, per-sample metrics only (`run_batch_arrays` for arrays).
+  parallel `prange`, per-sample metrics only (`run_batch_arrays` for arrays; `stack` to
+  lower and stack the items once and reuse them);
+- `lower(...) -> LoweredLoop | Unsupported`: the flat spec itself.
+
+The first call in a fresh environment compiles the kernels (about 25–45 s on a 2-core
+machine); numba caches them on disk beside the sources, so later processes load them in
+about a second. `_cache.clear_stale_cache` drops that cache when any kernel source changes
+(numba alone only notices changes to a function's own file).
 
 Anything else (Pinocchio or DH models, `NonlinearObserver` with Python callables,
 `solve_ivp` plants, subclasses of the supported types) is reported unsupported and stays

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ndob.fast._jit import helper, inlined
+from ndob.fast._jit import helper
 from ndob.fast.layout import CORIOLIS_PRINTED, H_N, MODEL_SCARA, N_MAT, N_STAGE, N_VEC
 
 
@@ -190,7 +190,7 @@ def bias_forces(ints, floats, blk, w, q, dq, scratch, out):  # type: ignore[no-u
         w[out + i] = acc + w[out + i]
 
 
-@inlined
+@helper
 def dynamics(ints, floats, blk, w, q, dq, m_out, b_out):  # type: ignore[no-untyped-def]
     """w[m_out] ← M(q) and w[b_out] ← C(q, q̇) q̇ + G(q), in one call (one sin/cos for the SCARA).
 
@@ -265,7 +265,7 @@ def jacobian(ints, floats, blk, w, q, out):  # type: ignore[no-untyped-def]
         w[out + a] = -w[out + a]
 
 
-@inlined
+@helper
 def add_wrench_torque(ints, floats, blk, w, q, wrench, jac_at, out):  # type: ignore[no-untyped-def]
     """w[out] += J(q)ᵀ ω for the wrench ω = floats[wrench : wrench + 6].
 
@@ -315,7 +315,7 @@ def matvec_flat(floats, a, w, x, out, n):  # type: ignore[no-untyped-def]
         w[out + i] = acc
 
 
-@inlined
+@helper
 def solve(w, a, b, n):  # type: ignore[no-untyped-def]
     """w[b] ← A⁻¹ w[b] by LU with partial pivoting (as LAPACK's gesv); destroys A at w[a].
 

@@ -12,7 +12,8 @@ run diverged, as for `compute_metrics(exc.partial)`):
     steady_state_error_j = mean over plateaus [a, b) of the mean |Δq_kj| for k in
         [b − max(1, ⌊(b − a)/4⌋), b),
 
-a plateau being a stretch of at least `MIN_STRETCH_SAMPLES` instants with unchanged q_d and
+a plateau being a stretch of at least `MIN_STRETCH_SAMPLES` instants (passed in the spec,
+so that the cached kernel follows `ndob.analysis.metrics`) with unchanged q_d and
 q̇_d = 0. The reference does not depend on the state, so `scan_plateaus` finds the windows
 in a first pass over it; a diverged run is run again with the windows of its truncated
 reference (a last plateau cut short by the divergence ends where the record ends).
@@ -25,7 +26,6 @@ import math
 import numpy as np
 from numba import prange
 
-from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
 from ndob.fast._borrow import borrow
 from ndob.fast._jit import entry, helper, parallel_entry
 from ndob.fast.kernel_loop import control_instant, finish_instant
@@ -33,6 +33,7 @@ from ndob.fast.kernel_models import copy, fill, vec, workspace
 from ndob.fast.kernel_terms import reference
 from ndob.fast.layout import (
     H_FSET,
+    H_MIN_STRETCH,
     H_N,
     H_STEPS,
     N_METRICS,
@@ -78,7 +79,7 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
                 holding, close = False, begin[j] >= 0
             if close:
                 a, b = begin[j], k
-                if b - a >= MIN_STRETCH_SAMPLES:
+                if b - a >= ints[H_MIN_STRETCH]:
                     if store:
                         starts[j, counts[j]] = b - max(1, (b - a) // 4)
                         ends[j, counts[j]] = b

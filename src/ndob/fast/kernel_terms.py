@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ndob.fast._jit import helper, inlined
+from ndob.fast._jit import helper
 from ndob.fast.kernel_models import (
     add_wrench_torque,
     copy,
@@ -86,7 +86,7 @@ def _sign(v):  # type: ignore[no-untyped-def]
     return v  # 0 → 0, NaN → NaN, like numpy.sign
 
 
-@inlined
+@helper
 def disturbance(ints, floats, w, t, q, dq, out):  # type: ignore[no-untyped-def]
     """w[out] ← τ_d(t, q, q̇) of the plant: the sum of its terms, in order."""
     n = ints[H_N]

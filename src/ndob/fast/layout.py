@@ -14,6 +14,7 @@ say what it is and where its numbers start in `floats`:
 | `H_PLANT` … `H_OBS` | int offsets of the component blocks below               |
 | `H_NBREAK`, `H_FBREAK` | number and float offset of the plant's breakpoints   |
 | `H_FSET`      | float offset of [T, plant step, state bound, limit(n), σ_q(n), σ_q̇(n)] |
+| `H_MIN_STRETCH` | shortest plateau for the steady-state error (`MIN_STRETCH_SAMPLES`) |
 
 | block        | ints                                   | floats                                  |
 |--------------|----------------------------------------|-----------------------------------------|
@@ -44,7 +45,8 @@ H_OBS = 11
 H_NBREAK = 12
 H_FBREAK = 13
 H_FSET = 14
-HEADER = 15
+H_MIN_STRETCH = 15
+HEADER = 16
 
 # Offsets inside the settings floats (after H_FSET).
 S_PERIOD = 0

@@ -29,6 +29,7 @@ import numpy as np
 from ndob import disturbances as dist
 from ndob import references as refs
 from ndob._validate import FloatArray, as_vector
+from ndob.analysis.metrics import MIN_STRETCH_SAMPLES
 from ndob.controllers.compensated import DisturbanceCompensated
 from ndob.controllers.laws import ComputedTorque, PDGravity
 from ndob.errors import ConfigError
@@ -263,6 +264,7 @@ def lower(
         L.H_EXACT: int(same_model(plant, controller)),
         L.H_LIMITED: int(limit is not None),
         L.H_NBREAK: len(breaks),
+        L.H_MIN_STRETCH: MIN_STRETCH_SAMPLES,
     })  # fmt: skip
     for slot, value in header.items():
         spec.ints[slot] = int(value)
