@@ -81,7 +81,7 @@ def simulate_compiled(
     record, count, code, joint, value = run_lowered(lowered)
     n, period = lowered.n_joints, settings.control_period
     rec = _Recorder(0, n)
-    rec.t = np.arange(lowered.steps + 1) * period
+    rec.t = np.arange(lowered.steps + 1) * period  # type: ignore[assignment]
     rec.arrays = dict(zip(L.RECORDED, record, strict=True))
     rec.count = count
     failure = None
