@@ -37,7 +37,7 @@ from ndob.fast import layout as L
 from ndob.models.planar import PlanarArm
 from ndob.models.scara import Scara
 from ndob.observers import AccelerationObserver, MomentumObserver, NoObserver, PaperObserver
-from ndob.simulation.loop import same_model
+from ndob.simulation.loop import initial_state, same_model
 from ndob.simulation.plant import RigidBodyPlant
 from ndob.simulation.settings import SimulationSettings
 
@@ -268,17 +268,7 @@ def lower(
     })  # fmt: skip
     for slot, value in header.items():
         spec.ints[slot] = int(value)
-    ref0 = reference.evaluate(0.0)  # type: ignore[attr-defined]
-    q0 = (
-        ref0.position.copy()
-        if initial_position is None
-        else as_vector(initial_position, n, "initial position")
-    )
-    dq0 = (
-        ref0.velocity.copy()
-        if initial_velocity is None
-        else as_vector(initial_velocity, n, "initial velocity")
-    )
+    q0, dq0 = initial_state(reference, n, initial_position, initial_velocity)  # type: ignore[arg-type]
     return LoweredLoop(
         ints=np.array(spec.ints, dtype=np.int64),
         floats=np.array(spec.floats, dtype=float),

@@ -74,6 +74,27 @@ def _check(
     return None
 
 
+def initial_state(
+    reference: Reference,
+    n: int,
+    initial_position: FloatArray | None = None,
+    initial_velocity: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """(q(0), q̇(0)): on the reference unless given (see the module docs)."""
+    ref0 = reference.evaluate(0.0)
+    q = (
+        ref0.position.copy()
+        if initial_position is None
+        else as_vector(initial_position, n, "initial position")
+    )
+    dq = (
+        ref0.velocity.copy()
+        if initial_velocity is None
+        else as_vector(initial_velocity, n, "initial velocity")
+    )
+    return q, dq
+
+
 def simulate(
     plant: Plant,
     controller: DisturbanceCompensated,
@@ -111,16 +132,7 @@ def simulate(
     exact_disturbance = same_model(plant, controller)
 
     ref0 = reference.evaluate(0.0)
-    q = (
-        ref0.position.copy()
-        if initial_position is None
-        else as_vector(initial_position, n, "initial position")
-    )
-    dq = (
-        ref0.velocity.copy()
-        if initial_velocity is None
-        else as_vector(initial_velocity, n, "initial velocity")
-    )
+    q, dq = initial_state(reference, n, initial_position, initial_velocity)
     rec = _Recorder(steps + 1, n)
     names = model.joint_names
     dq_prev: FloatArray | None = None
