@@ -10,13 +10,13 @@ from __future__ import annotations
 import numpy as np
 
 from ndob._validate import FloatArray
-from ndob.errors import ConfigError, SimulationDiverged
+from ndob.errors import ConfigError
 from ndob.fast import layout as L
 from ndob.fast.kernel_run import run_loop
 from ndob.fast.lower import LoweredLoop, Unsupported, lower
 from ndob.references import Reference
 from ndob.results import SimulationResult
-from ndob.simulation.loop import _assemble, _Recorder
+from ndob.simulation.loop import _assemble, _Recorder, diverged
 from ndob.simulation.plant import Plant
 from ndob.simulation.settings import SimulationSettings
 
@@ -91,11 +91,5 @@ def simulate_compiled(
     meta = {**(metadata or {}), "path": "compiled"}
     result = _assemble(rec, plant, controller, settings, meta, failure)  # type: ignore[arg-type]
     if failure is not None:
-        raise SimulationDiverged(
-            f"simulation diverged: {failure}. Lower the gains, shorten the control period or "
-            "check the model; the partial result is kept in .partial",
-            time=float(rec.t[rec.count - 1] + period),
-            variable=failure.split(" ")[0],
-            partial=result,
-        )
+        raise diverged(failure, float(rec.t[rec.count - 1] + period), result)
     return result

@@ -181,14 +181,19 @@ def simulate(
 
     result = _assemble(rec, plant, controller, settings, metadata, failure)
     if failure is not None:
-        raise SimulationDiverged(
-            f"simulation diverged: {failure}. Lower the gains, shorten the control period or "
-            "check the model; the partial result is kept in .partial",
-            time=float(rec.t[rec.count - 1] + period),
-            variable=failure.split(" ")[0],
-            partial=result,
-        )
+        raise diverged(failure, float(rec.t[rec.count - 1] + period), result)
     return result
+
+
+def diverged(failure: str, time: float, partial: SimulationResult) -> SimulationDiverged:
+    """The error a diverged sampled-data run raises (Python and compiled paths alike)."""
+    return SimulationDiverged(
+        f"simulation diverged: {failure}. Lower the gains, shorten the control period or "
+        "check the model; the partial result is kept in .partial",
+        time=time,
+        variable=failure.split(" ")[0],
+        partial=partial,
+    )
 
 
 def _assemble(
