@@ -30,6 +30,7 @@ from ndob.fast.kernel_models import (
     mat,
     matvec,
     solve,
+    solve3,
     stage,
     vec,
 )
@@ -57,6 +58,7 @@ from ndob.fast.layout import (
     H_PLANT,
     M_A,
     M_B,
+    MODEL_SCARA,
     OBS_NONE,
     OK,
     S_BOUND,
@@ -86,16 +88,43 @@ from ndob.fast.layout import (
 
 
 @helper
-def plant_rhs(ints, floats, w, t, x, out):  # type: ignore[no-untyped-def]
+def plant_rhs(ints, floats, w, t, x, out, known):  # type: ignore[no-untyped-def]
     """w[out:out+2n] ← ẋ = (q̇, M⁻¹(q) (τ + τ_d − C q̇ − G)) of the plant at x = w[x:x+2n].
 
-    τ is row TAU; uses rows T3, T4 and matrix B as scratch.
+    τ is row TAU; uses rows T3, T4 and matrix B as scratch. With `known`, τ_d(t, q, q̇) is
+    already in row TAUD (the same function at the same arguments) and is not re-evaluated.
     """
     n = ints[H_N]
     plant = ints[H_PLANT]
     q, dq, acc = x, x + n, out + n
     dist, bias, a, tau = vec(n, V_T3), vec(n, V_T4), mat(n, M_B), vec(n, V_TAU)
-    disturbance(ints, floats, w, t, q, dq, dist)
+    if known:
+        dist = vec(n, V_TAUD)
+    else:
+        disturbance(ints, floats, w, t, q, dq, dist)
+    if ints[plant] == MODEL_SCARA:
+        # `dynamics` and `solve` (its `_solve_decoupled4` branch) on local values: the
+        # same operations, without the round trip of M and the bias through w.
+        f = ints[plant + 1]
+        p1, p2, p3, p4, p5 = floats[f], floats[f + 1], floats[f + 2], floats[f + 3], floats[f + 4]
+        s2, c2 = math.sin(w[q + 1]), math.cos(w[q + 1])
+        dq0, dq1 = w[dq], w[dq + 1]
+        bias0 = -p2 * s2 * (dq0 * dq1 + 0.5 * dq1 * dq1)
+        bias1 = 0.5 * p2 * s2 * (dq0 * dq0)
+        bias2 = -p4 * floats[f + 7]
+        m12 = p3 + 0.5 * p2 * c2
+        for j in range(4):
+            w[out + j] = w[dq + j]
+        b0 = w[tau] + w[dist] - bias0
+        b1 = w[tau + 1] + w[dist + 1] - bias1
+        b2 = w[tau + 2] + w[dist + 2] - bias2
+        b3 = w[tau + 3] + w[dist + 3] - 0.0
+        x0, x1, x3 = solve3(p1 + p2 * c2, m12, -p5, m12, p3, -p5, -p5, -p5, p5, b0, b1, b3)
+        w[acc] = x0
+        w[acc + 1] = x1
+        w[acc + 2] = b2 / p4
+        w[acc + 3] = x3
+        return
     dynamics(ints, floats, plant, w, q, dq, a, bias)
     for j in range(n):
         w[out + j] = w[dq + j]
@@ -157,7 +186,7 @@ def control_instant(ints, floats, k, noise, w):  # type: ignore[no-untyped-def]
     else:
         # What the controller's model cannot see: τ_d,eff = M̂ q̈ + Ĉq̇ + Ĝ − τ.
         law_model, xdot, a, t2 = ints[H_LAW_MODEL], stage(n, X_K1), mat(n, M_A), vec(n, V_T2)
-        plant_rhs(ints, floats, w, t, q, xdot)
+        plant_rhs(ints, floats, w, t, q, xdot, False)
         dynamics(ints, floats, law_model, w, q, dq, a, taud)
         matvec(w, a, xdot + n, t2, n)
         for j in range(n):
@@ -185,6 +214,9 @@ def finish_instant(ints, floats, k, w):  # type: ignore[no-untyped-def]
     tmp = stage(n, X_TMP)
     t_end = t + period
     nb, fb = ints[H_NBREAK], ints[H_FBREAK]
+    # With the controller's model exact, control_instant left τ_d(t, q_k, q̇_k) in row TAUD:
+    # the first stage of the first step is at that same point when it is not clamped.
+    known = ints[H_EXACT] == 1
     lo = _bisect(floats, fb, nb, t + 1e-12, True)
     hi = _bisect(floats, fb, nb, t_end - 1e-12, False)
     for piece in range(lo, hi + 1):
@@ -198,17 +230,18 @@ def finish_instant(ints, floats, k, w):  # type: ignore[no-untyped-def]
         h = span / count
         for i in range(count):
             ti = a + i * h
-            plant_rhs(ints, floats, w, min(ti, left), x, k1)
+            t1 = min(ti, left)
+            plant_rhs(ints, floats, w, t1, x, k1, known and piece == lo and i == 0 and t1 == t)
             for j in range(2 * n):
                 w[tmp + j] = w[x + j] + (0.5 * h) * w[k1 + j]
             t_mid = min(ti + 0.5 * h, left)
-            plant_rhs(ints, floats, w, t_mid, tmp, k2)
+            plant_rhs(ints, floats, w, t_mid, tmp, k2, False)
             for j in range(2 * n):
                 w[tmp + j] = w[x + j] + (0.5 * h) * w[k2 + j]
-            plant_rhs(ints, floats, w, t_mid, tmp, k3)
+            plant_rhs(ints, floats, w, t_mid, tmp, k3, False)
             for j in range(2 * n):
                 w[tmp + j] = w[x + j] + h * w[k3 + j]
-            plant_rhs(ints, floats, w, min(ti + h, left), tmp, k4)
+            plant_rhs(ints, floats, w, min(ti + h, left), tmp, k4, False)
             for j in range(2 * n):
                 w[x + j] = w[x + j] + (h / 6.0) * (
                     w[k1 + j] + 2.0 * (w[k2 + j] + w[k3 + j]) + w[k4 + j]

@@ -298,6 +298,17 @@ def add_wrench_torque(ints, floats, blk, w, q, wrench, jac_at, out):  # type: ig
 @helper
 def matvec(w, a, x, out, n):  # type: ignore[no-untyped-def]
     """w[out] ← A w[x] for the n × n matrix A at w[a]."""
+    if n == 4:  # unrolled, the same sums in the same order
+        x0, x1, x2, x3 = w[x], w[x + 1], w[x + 2], w[x + 3]
+        for i in range(4):
+            r = a + 4 * i
+            acc = 0.0
+            acc += w[r] * x0
+            acc += w[r + 1] * x1
+            acc += w[r + 2] * x2
+            acc += w[r + 3] * x3
+            w[out + i] = acc
+        return
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -308,6 +319,17 @@ def matvec(w, a, x, out, n):  # type: ignore[no-untyped-def]
 @helper
 def matvec_flat(floats, a, w, x, out, n):  # type: ignore[no-untyped-def]
     """w[out] ← A w[x] for the n × n matrix A stored in the spec at floats[a]."""
+    if n == 4:  # unrolled, the same sums in the same order
+        x0, x1, x2, x3 = w[x], w[x + 1], w[x + 2], w[x + 3]
+        for i in range(4):
+            r = a + 4 * i
+            acc = 0.0
+            acc += floats[r] * x0
+            acc += floats[r + 1] * x1
+            acc += floats[r + 2] * x2
+            acc += floats[r + 3] * x3
+            w[out + i] = acc
+        return
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -316,12 +338,86 @@ def matvec_flat(floats, a, w, x, out, n):  # type: ignore[no-untyped-def]
 
 
 @helper
+def solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):  # type: ignore[no-untyped-def]
+    """A⁻¹ b for a 3 × 3 A given by its entries: `solve`'s elimination, unrolled."""
+    # column 0
+    p = 0
+    big = abs(a00)
+    if abs(a10) > big:
+        big = abs(a10)
+        p = 1
+    if abs(a20) > big:
+        p = 2
+    if p == 1:
+        a00, a01, a02, a10, a11, a12 = a10, a11, a12, a00, a01, a02
+        b0, b1 = b1, b0
+    elif p == 2:
+        a00, a01, a02, a20, a21, a22 = a20, a21, a22, a00, a01, a02
+        b0, b2 = b2, b0
+    inv = 1.0 / a00
+    f1 = a10 * inv
+    a11 -= f1 * a01
+    a12 -= f1 * a02
+    b1 -= f1 * b0
+    f2 = a20 * inv
+    a21 -= f2 * a01
+    a22 -= f2 * a02
+    b2 -= f2 * b0
+    # column 1
+    if abs(a21) > abs(a11):
+        a11, a12, a21, a22 = a21, a22, a11, a12
+        b1, b2 = b2, b1
+    inv = 1.0 / a11
+    f2 = a21 * inv
+    a22 -= f2 * a12
+    b2 -= f2 * b1
+    x2 = b2 / a22
+    x1 = (b1 - a12 * x2) / a11
+    x0 = (b0 - a01 * x1 - a02 * x2) / a00
+    return x0, x1, x2
+
+
+@helper
+def _solve_decoupled4(w, a, b):  # type: ignore[no-untyped-def]
+    """`solve` for a 4 × 4 A whose row and column 2 are zero off the diagonal (the SCARA's M).
+
+    The same operations as the general elimination in `solve`, less those that only add
+    or subtract an exact zero: row 2 is never a pivot for columns 0, 1 (its entries there
+    are 0 and the search is strict), its factors are 0, and x_2 = b_2 / a_22. So it is the
+    partial-pivot LU of the 3 × 3 system on rows and columns (0, 1, 3), and the result is
+    the same to the last bit (up to the sign of a zero). A is left unchanged.
+    """
+    x0, x1, x3 = solve3(
+        w[a + 0], w[a + 1], w[a + 3],
+        w[a + 4], w[a + 5], w[a + 7],
+        w[a + 12], w[a + 13], w[a + 15],
+        w[b + 0], w[b + 1], w[b + 3],
+    )  # fmt: skip
+    w[b + 0] = x0
+    w[b + 1] = x1
+    w[b + 2] = w[b + 2] / w[a + 10]
+    w[b + 3] = x3
+
+
+@helper
 def solve(w, a, b, n):  # type: ignore[no-untyped-def]
     """w[b] ← A⁻¹ w[b] by LU with partial pivoting (as LAPACK's gesv); destroys A at w[a].
 
     A zero pivot gives inf/NaN (the Python path would raise `LinAlgError` instead); the
-    divergence check then stops the run.
+    divergence check then stops the run. A 4 × 4 A with row and column 2 decoupled (the
+    SCARA's mass matrix) takes `_solve_decoupled4`, which gives the same result.
     """
+    if (
+        n == 4
+        and w[a + 2] == 0.0
+        and w[a + 6] == 0.0
+        and w[a + 8] == 0.0
+        and w[a + 9] == 0.0
+        and w[a + 11] == 0.0
+        and w[a + 14] == 0.0
+    ):
+        _solve_decoupled4(w, a, b)
+        return
     for k in range(n):
         p = k
         big = abs(w[a + k * n + k])

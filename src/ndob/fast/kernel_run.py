@@ -50,12 +50,16 @@ from ndob.fast.layout import (
 
 
 @helper
-def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ignore[no-untyped-def]
+def scan_plateaus(ints, floats, count, starts, ends, counts, store, record, available):  # type: ignore[no-untyped-def]
     """counts[j] ← number of steady-state windows of joint j in the first `count` instants.
 
     With `store`, also starts[j, i], ends[j, i] ← window i of joint j (the constant
     stretches of `ndob.analysis.metrics.constant_stretches`, then their last quarter).
+    The reference is evaluated, or, when the first `available` instants of `record` cover
+    the `count`, read from its rows q_d, q̇_d (the same values: the loop records what
+    `reference` wrote).
     """
+    recorded = available >= count
     n = ints[H_N]
     period = floats[ints[H_FSET] + S_PERIOD]
     w = workspace(n)
@@ -66,8 +70,12 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
         begin[j] = -1
         counts[j] = 0
     for k in range(count + 1):
-        if k < count:
+        if k < count and not recorded:
             reference(ints, floats, w, k * period)
+        if k < count and recorded:
+            for j in range(n):
+                w[pos + j] = record[2, k, j]
+                w[vel + j] = record[3, k, j]
         for j in range(n):
             if k < count:
                 step = 0.0 if k == 0 else w[pos + j] - prev[j]
@@ -92,17 +100,15 @@ def scan_plateaus(ints, floats, count, starts, ends, counts, store):  # type: ig
 
 
 @helper
-def _windows(ints, floats, count):  # type: ignore[no-untyped-def]
+def _windows(ints, floats, count, record, available):  # type: ignore[no-untyped-def]
+    # One pass: windows come from disjoint stretches of at least H_MIN_STRETCH instants,
+    # so a joint has at most count // H_MIN_STRETCH + 1 of them.
     n = ints[H_N]
     counts = np.zeros(n, dtype=np.int64)
-    empty = np.zeros((n, 0), dtype=np.int64)
-    scan_plateaus(ints, floats, count, empty, empty, counts, False)
-    width = 1
-    for j in range(n):
-        width = max(width, counts[j])
+    width = count // max(1, ints[H_MIN_STRETCH]) + 1
     starts = np.zeros((n, width), dtype=np.int64)
     ends = np.zeros((n, width), dtype=np.int64)
-    scan_plateaus(ints, floats, count, starts, ends, counts, True)
+    scan_plateaus(ints, floats, count, starts, ends, counts, True, record, available)
     return starts, ends, counts
 
 
@@ -117,7 +123,9 @@ def run_loop(ints, floats, q0, dq0, noise, record, out, workspace_array):  # typ
     Returns (count, code, joint, value): the number of recorded instants and, when the run
     diverged, which variable failed (`layout.BAD_*`), at which joint, with what value. When
     not recording, a diverged run is run a second time with the plateau windows of its
-    truncated reference, so the metrics are those of the partial result.
+    truncated reference, so the metrics are those of the partial result. When recording,
+    the steady-state error is summed after the loop from the record (the windows from its
+    q_d, q̇_d rows instead of a second pass of `reference`), in the same order as the loop.
     """
     ints, floats, noise, w = borrow(ints), borrow(floats), borrow(noise), borrow(workspace_array)
     n = ints[H_N]
@@ -131,7 +139,8 @@ def run_loop(ints, floats, q0, dq0, noise, record, out, workspace_array):  # typ
     q, qd, tau, taud, hat = vec(n, V_Q), vec(n, V_QD), vec(n, V_TAU), vec(n, V_TAUD), vec(n, V_HAT)
     recorded, code, joint, value = steps + 1, OK, 0, 0.0
     for attempt in range(2):
-        starts, ends, counts = _windows(ints, floats, recorded)
+        # A recorded run finds its windows afterwards, from the record (see below).
+        starts, ends, counts = _windows(ints, floats, 0 if recording else recorded, record, 0)
         copy(q0, 0, w, q, n)
         copy(dq0, 0, w, vec(n, V_DQ), n)
         for j in range(n):
@@ -168,6 +177,19 @@ def run_loop(ints, floats, q0, dq0, noise, record, out, workspace_array):  # typ
                 break
         if code == OK or recording or attempt == 1:
             break
+    if recording:
+        # The steady-state sums the loop above would have made with the windows of all
+        # N + 1 instants: the same |Δq| in the same order, from the record. A diverged run
+        # evaluates the reference for the windows past its record, which are not summed.
+        starts, ends, counts = _windows(ints, floats, steps + 1, record, recorded)
+        for j in range(n):
+            for i in range(counts[j]):
+                if ends[j, i] > recorded:
+                    break
+                window = 0.0
+                for k in range(starts[j, i], ends[j, i]):
+                    window += abs(record[2, k, j] - record[0, k, j])
+                sums[2, j] += window / (ends[j, i] - starts[j, i])
     for j in range(n):
         out[0, j] = math.sqrt(sums[0, j] / recorded)
         out[1, j] = sums[1, j]
