@@ -102,10 +102,17 @@ class SimulationResult:
         base = Path(directory)
         meta = json.loads((base / f"{stem}.json").read_text())
         frame = pd.read_csv(base / f"{stem}.csv", index_col="t")
+        return cls.from_table(frame, meta, frame.index.to_numpy(dtype=float))
+
+    @classmethod
+    def from_table(
+        cls, frame: pd.DataFrame, meta: dict[str, Any], t: FloatArray
+    ) -> SimulationResult:
+        """Rebuild a result from `to_dataframe()`-style columns and the metadata `save` writes."""
         names = tuple(meta["joint_names"])
         arrays = {name: frame[[f"{name}[{j}]" for j in names]].to_numpy() for name in SERIES}
         return cls(
-            t=frame.index.to_numpy(dtype=float),
+            t=t,
             lyapunov=frame["lyapunov"].to_numpy(dtype=float),
             joint_names=names,
             joint_kinds=tuple(meta["joint_kinds"]),

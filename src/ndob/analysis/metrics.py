@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
@@ -36,6 +36,10 @@ class JointMetrics:
         if not with_observer:
             out.pop("disturbance_rms_error")
         return out
+
+
+#: The per-joint metric names, in field order (shared by the batch kernel and the sweep table).
+METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(JointMetrics))
 
 
 def constant_stretches(q_d: FloatArray, dq_d: FloatArray) -> list[tuple[int, int]]:

@@ -29,6 +29,8 @@ Everything here is a plain module-level integer, so numba freezes it into the ke
 
 from __future__ import annotations
 
+from ndob.analysis.metrics import METRIC_NAMES
+
 # Header slots of `ints`.
 H_N = 0
 H_STEPS = 1
@@ -136,11 +138,5 @@ BAD_DQ = 2
 BAD_STATE = 3
 
 # Metric rows of the batch kernel's output (samples × N_METRICS × n).
-METRICS = (
-    "rms_error",
-    "max_error",
-    "steady_state_error",
-    "disturbance_rms_error",
-    "control_effort",
-)
-N_METRICS = 5
+METRICS = METRIC_NAMES
+N_METRICS = len(METRICS)

@@ -27,19 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from ndob.analysis.metrics import compute_metrics
+from ndob.analysis.metrics import METRIC_NAMES, compute_metrics
 from ndob.errors import ConfigError, NdobError
 from ndob.results import SimulationResult
 from ndob.scenario.build import build_case, run_case
 from ndob.sweep.design import Design, get_path, parse_design, revalidate, set_path
 
-METRICS = (
-    "rms_error",
-    "max_error",
-    "steady_state_error",
-    "disturbance_rms_error",
-    "control_effort",
-)
+METRICS = METRIC_NAMES
 Row = dict[str, Any]
 #: One batch kernel at a time per process: a Dask worker with several threads would
 #: otherwise run several parallel kernels at once, each wanting every core.

@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ndob.errors import ConfigError
-from ndob.results import SERIES, SimulationResult
+from ndob.results import SimulationResult
 from ndob.sweep.design import Design
 from ndob.sweep.samples import metric_columns
 
@@ -246,18 +246,7 @@ def load_timeseries(path: str | Path) -> SimulationResult:
     path = Path(path)
     meta = json.loads(path.with_suffix(".json").read_text())
     frame = pq.read_table(path).to_pandas()
-    names = tuple(meta["joint_names"])
-    arrays = {s: frame[[f"{s}[{j}]" for j in names]].to_numpy() for s in SERIES}
-    return SimulationResult(
-        t=frame["t"].to_numpy(dtype=float),
-        lyapunov=frame["lyapunov"].to_numpy(dtype=float),
-        joint_names=names,
-        joint_kinds=tuple(meta["joint_kinds"]),
-        metadata=meta["metadata"],
-        diverged=meta["diverged"],
-        error=meta["error"],
-        **arrays,
-    )
+    return SimulationResult.from_table(frame, meta, frame["t"].to_numpy(dtype=float))
 
 
 def kept_timeseries(out_dir: str | Path) -> dict[str, list[SimulationResult]]:
