@@ -1,0 +1,399 @@
+"""Kernels specialised to one loop structure: generated, compiled once, cached on disk.
+
+The generic kernel (`kernel_loop`, `kernel_terms`) reads what each component *is* from
+the spec at every call and keeps every vector in the workspace; that dispatch and memory
+traffic cost about three times the arithmetic. For a Monte Carlo, where thousands of loops
+share one structure and differ only in numbers, `kernels(ints)` generates the two step
+functions of `kernel_loop` (`control_instant`, `finish_instant`, same contract) as
+straight-line scalar code for that structure (`ndob.fast.emit`), pastes them beside the
+source of `kernel_run` (so `run_loop` and `run_many` are the same code, compiled against
+them) and imports the result.
+
+- The structure is `structure_key(ints)`: the spec's ints without the entries that vary
+  between samples of one scenario (number of control periods, of breakpoints, and the
+  settings offset behind them). Numbers stay in `floats`, read at fixed offsets.
+- Generated modules live in `kernel_directory()` (`$NDOB_KERNEL_DIR`, else the user cache
+  directory), named by a hash of the key and of every kernel source, so an edit to any of
+  them makes new files rather than reusing stale ones; numba caches each module's machine
+  code beside it. A file, once written, is never rewritten (numba would recompile).
+- Only loops whose every model is the SCARA are specialised (`reason_unspecialised` says
+  why not); the others use the generic kernel. The results are those of the generic
+  kernel to the last bit (`tests/test_fast_path.py`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+from ndob.fast import emit
+from ndob.fast import layout as L
+from ndob.fast._cache import sources_digest
+from ndob.fast.emit import Code, Vector
+
+_HERE = Path(__file__).resolve().parent
+_STEP_IMPORT = "from ndob.fast.kernel_loop import control_instant, finish_instant\n"
+_VARYING = (L.H_STEPS, L.H_NBREAK, L.H_FSET, L.H_MIN_STRETCH)
+_LOADED: dict[tuple[int, ...], ModuleType] = {}
+_LOCK = threading.Lock()
+
+
+def structure_key(ints: np.ndarray) -> tuple[int, ...]:
+    """The ints of a spec with the sample-dependent entries zeroed (see module docs)."""
+    key = np.array(ints, dtype=np.int64)
+    key[list(_VARYING)] = 0
+    return tuple(int(v) for v in key)
+
+
+def reason_unspecialised(ints: Sequence[int]) -> str | None:
+    """Why this structure has no specialised kernel, or None when it has one."""
+    for slot in (L.H_PLANT, L.H_LAW_MODEL, L.H_OBS_MODEL):
+        if ints[int(ints[slot])] != L.MODEL_SCARA:
+            return "only loops whose models are all the SCARA are specialised"
+    return None
+
+
+def kernel_directory() -> Path:
+    """Where generated kernels are written: `$NDOB_KERNEL_DIR` or the user cache directory."""
+    configured = os.environ.get("NDOB_KERNEL_DIR")
+    if configured:
+        return Path(configured)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "ndob" / "kernels"
+
+
+def _vec(n: int, row: int, j: int) -> str:
+    return f"w[{row * n + j}]"
+
+
+def _load(code: Code, n: int, row: int, stem: str) -> Vector:
+    return code.vector(stem, [_vec(n, row, j) for j in range(n)])
+
+
+def _store(code: Code, n: int, row: int, values: Vector) -> None:
+    for j in range(n):
+        code(f"{_vec(n, row, j)} = {values[j]}")
+
+
+def _instant() -> Code:
+    """A step function's body, opened with the period and the instant t = k T."""
+    code = Code()
+    code(f"fset = ints[{L.H_FSET}]")
+    code(f"period = floats[fset + {L.S_PERIOD}]")
+    code("t = k * period")
+    return code
+
+
+class _Loop:
+    """Emits the two step functions for one structure (`ints` of any of its samples)."""
+
+    def __init__(self, ints: Sequence[int]) -> None:
+        self.ints = [int(v) for v in ints]
+        self.n = self.ints[L.H_N]
+        if self.n != 4:
+            raise ValueError("the specialised SCARA kernel needs 4 joints")
+        self.exact = self.ints[L.H_EXACT] == 1
+        obs = self.ints[L.H_OBS]
+        self.obs_kind, self.obs_f, self.obs_sign = self.ints[obs : obs + 3]
+
+    def model(self, code: Code, slot: int) -> emit.Scara:
+        return emit.model(code, self.ints, self.ints[slot])
+
+    def plant_rhs(self, code: Code, t: str, q: Vector, dq: Vector, dist: Vector | None) -> Vector:
+        """q̈ = M⁻¹(τ + τ_d − C q̇ − G) of the plant (`kernel_loop.plant_rhs`), τ in tau0..."""
+        plant = self.model(code, L.H_PLANT)
+        if dist is None:
+            dist = emit.disturbance(code, self.ints, t, q, dq, plant)
+        m, bias = plant.dynamics(q, dq)
+        b = code.vector("b", [f"tau{j} + {dist[j]} - {bias[j]}" for j in range(self.n)])
+        return plant.solve(m, b)
+
+    def law(
+        self, code: Code, qm: Vector, dqm: Vector, ref: tuple[Vector, Vector, Vector]
+    ) -> Vector:
+        """The law's torque (`kernel_terms.law_torque`)."""
+        n, ints = self.n, self.ints
+        qd, dqd, ddqd = ref
+        blk = ints[L.H_LAW]
+        f = ints[blk + 1]
+        e = code.vector("e", [f"{qd[j]} - {qm[j]}" for j in range(n)])
+        de = code.vector("de", [f"{dqd[j]} - {dqm[j]}" for j in range(n)])
+        kp, kv = emit.spec_matrix(f, n), emit.spec_matrix(f + n * n, n)
+        model = self.model(code, L.H_LAW_MODEL)
+        if ints[blk] == L.LAW_COMPUTED_TORQUE:
+            t3 = emit.matvec(code, kv, de, "kvde")
+            out = emit.matvec(code, kp, e, "kpe")
+            cmd = code.vector("cmd", [f"{ddqd[j]} + {t3[j]} + {out[j]}" for j in range(n)])
+            m, bias = model.dynamics(qm, dqm)
+            mc = emit.matvec(code, m, cmd, "mcmd")
+            return code.vector("law", [f"{mc[j]} + {bias[j]}" for j in range(n)])
+        t3 = emit.matvec(code, kp, e, "kpe")
+        out = emit.matvec(code, kv, de, "kvde")
+        t3 = code.vector("pd", [f"{t3[j]} + {out[j]}" for j in range(n)])
+        grav = model.gravity()
+        return code.vector("law", [f"{t3[j]} + {grav[j]}" for j in range(n)])
+
+    def estimate(self, code: Code, qm: Vector, dqm: Vector, state: Vector) -> Vector:
+        """τ̂_d (`kernel_terms.observer_estimate`)."""
+        n, kind = self.n, self.obs_kind
+        if kind == L.OBS_NONE:
+            return ["0.0"] * n
+        if kind == L.OBS_PAPER:
+            alpha = f"floats[{self.obs_f}]"
+            return code.vector("hat", [f"{state[j]} + {alpha} * {dqm[j]}" for j in range(n)])
+        if kind == L.OBS_ACCELERATION:
+            return list(state)
+        m = self.model(code, L.H_OBS_MODEL).mass_matrix(qm)
+        p = emit.matvec(code, m, dqm, "mdq")
+        r = code.vector("resid", [f"{p[j]} - {state[j]}" for j in range(n)])
+        return emit.matvec(code, emit.spec_matrix(self.obs_f, n), r, "hat")
+
+    def control_instant(self) -> str:
+        n, ints = self.n, self.ints
+        code = _instant()
+        q, dq = _load(code, n, L.V_Q, "q"), _load(code, n, L.V_DQ, "dq")
+        if ints[L.H_NOISY] == 1:
+            sq, sv = L.S_VECTORS + n, L.S_VECTORS + 2 * n
+            qm = code.vector(
+                "qm", [f"{q[j]} + floats[fset + {sq + j}] * noise[k, 0, {j}]" for j in range(n)]
+            )
+            dqm = code.vector(
+                "dqm", [f"{dq[j]} + floats[fset + {sv + j}] * noise[k, 1, {j}]" for j in range(n)]
+            )
+        else:
+            qm, dqm = q, dq
+        _store(code, n, L.V_QM, qm)
+        _store(code, n, L.V_DQM, dqm)
+        for j in range(n):
+            code(
+                f"{_vec(n, L.V_DDQ, j)} = 0.0 if k == 0 else ({dqm[j]} - {_vec(n, L.V_DQ_PREV, j)}) / period"
+            )
+        _store(code, n, L.V_DQ_PREV, dqm)
+        ref = emit.reference(code, ints, "t")
+        for row, values in zip((L.V_QD, L.V_DQD, L.V_DDQD), ref, strict=True):
+            _store(code, n, row, values)
+        with code.block("if k == 0:"):
+            alpha = f"floats[{self.obs_f}]"
+            if self.obs_kind == L.OBS_PAPER:
+                _store(code, n, L.V_STATE, [f"-{alpha} * {dqm[j]}" for j in range(n)])
+            elif self.obs_kind == L.OBS_MOMENTUM:
+                m = self.model(code, L.H_OBS_MODEL).mass_matrix(qm)
+                _store(code, n, L.V_STATE, emit.matvec(code, m, dqm, "p0"))
+            else:
+                _store(code, n, L.V_STATE, ["0.0"] * n)
+        state = _load(code, n, L.V_STATE, "state")
+        hat = self.estimate(code, qm, dqm, state)
+        law = self.law(code, qm, dqm, ref)
+        tau = [f"tau{j}" for j in range(n)]
+        for j in range(n):
+            code(f"tau{j} = {law[j]} - {hat[j]}")
+            if ints[L.H_LIMITED] == 1:
+                lim = f"floats[fset + {L.S_VECTORS + j}]"
+                with code.block(f"if tau{j} < -{lim}:"):
+                    code(f"tau{j} = -{lim}")
+                with code.block(f"elif tau{j} > {lim}:"):
+                    code(f"tau{j} = {lim}")
+        _store(code, n, L.V_TAU, tau)
+        _store(code, n, L.V_HAT, hat)
+        plant = self.model(code, L.H_PLANT)
+        if self.exact:
+            taud = emit.disturbance(code, ints, "t", q, dq, plant)
+        else:
+            # What the controller's model cannot see: τ_d,eff = M̂ q̈ + Ĉq̇ + Ĝ − τ.
+            acc = self.plant_rhs(code, "t", q, dq, None)
+            m, bias = self.model(code, L.H_LAW_MODEL).dynamics(q, dq)
+            t2 = emit.matvec(code, m, acc, "macc")
+            taud = code.vector("taud", [f"{t2[j]} + {bias[j]} - tau{j}" for j in range(n)])
+        _store(code, n, L.V_TAUD, taud)
+        return "@helper\ndef control_instant(ints, floats, k, noise, w):\n" + code.text()
+
+    def observer_derivative(self, code: Code) -> Vector:
+        """ẋ (`kernel_terms.observer_derivative`) from the rows the control instant wrote."""
+        n, kind, f = self.n, self.obs_kind, self.obs_f
+        qm, dqm = _load(code, n, L.V_QM, "qm"), _load(code, n, L.V_DQM, "dqm")
+        state = _load(code, n, L.V_STATE, "state")
+        model = self.model(code, L.H_OBS_MODEL)
+        if kind == L.OBS_PAPER:
+            qd, dqd = _load(code, n, L.V_QD, "qd"), _load(code, n, L.V_DQD, "dqd")
+            m, bias = model.dynamics(qm, dqm)
+            alpha, gamma = f"floats[{f}]", f"floats[{f + 1}]"
+            sign = f"({float(self.obs_sign)!r})"
+            s = code.vector(
+                "s", [f"({dqd[j]} - {dqm[j]}) + {gamma} * ({qd[j]} - {qm[j]})" for j in range(n)]
+            )
+            inner = code.vector(
+                "inner",
+                [f"{bias[j]} - tau{j} - {alpha} * {dqm[j]} - {state[j]}" for j in range(n)],
+            )
+            rhs = code.vector("zrhs", [f"{alpha} * {inner[j]} + {sign} * {s[j]}" for j in range(n)])
+            return model.solve(m, rhs)
+        if kind == L.OBS_ACCELERATION:
+            ddq = _load(code, n, L.V_DDQ, "ddq")
+            m, bias = model.dynamics(qm, dqm)
+            t1 = emit.matvec(code, m, ddq, "mddq")
+            t1 = code.vector(
+                "res", [f"{t1[j]} + {bias[j]} - tau{j} - {state[j]}" for j in range(n)]
+            )
+            return emit.matvec(code, emit.spec_matrix(f, n), t1, "dx")
+        r = self.estimate(code, qm, dqm, state)
+        c = model.coriolis(qm, dqm)
+        terms = ["0.0" + "".join(f" + {c[i][j]} * {dqm[i]}" for i in range(n)) for j in range(n)]
+        out = code.vector("px", [f"tau{j} + ({terms[j]})" for j in range(n)])
+        grav = model.gravity()
+        return code.vector("dx", [f"{out[j]} - {grav[j]} + {r[j]}" for j in range(n)])
+
+    def finish_instant(self) -> str:
+        n, ints = self.n, self.ints
+        code = _instant()
+        tau = _load(code, n, L.V_TAU, "tau_")
+        for j in range(n):
+            code(f"tau{j} = {tau[j]}")
+        observed = self.obs_kind != L.OBS_NONE
+        if observed:
+            dx = self.observer_derivative(code)
+            state = [_vec(n, L.V_STATE, j) for j in range(n)]
+            _store(code, n, L.V_STATE, [f"{state[j]} + period * {dx[j]}" for j in range(n)])
+        x = [f"x{j}" for j in range(2 * n)]
+        for j in range(2 * n):
+            code(f"x{j} = w[{j}]")
+        if self.exact:
+            taud = _load(code, n, L.V_TAUD, "known")
+        code("t_end = t + period")
+        code(f"nb, fb = ints[{L.H_NBREAK}], ints[{L.H_FBREAK}]")
+        code("lo = _bisect(floats, fb, nb, t + 1e-12, True)")
+        code("hi = _bisect(floats, fb, nb, t_end - 1e-12, False)")
+        with code.block("for piece in range(lo, hi + 1):"):
+            code("a = t if piece == lo else floats[fb + piece - 1]")
+            code("b = t_end if piece == hi else floats[fb + piece]")
+            code("left = b - 1e-12 * max(1.0, abs(b))")
+            code("span = b - a")
+            code(f"count = max(1, int(math.ceil(span / floats[fset + {L.S_STEP}] - 1e-9)))")
+            code("h = span / count")
+            with code.block("for i in range(count):"):
+                code("ti = a + i * h")
+                code("t1 = min(ti, left)")
+                if self.exact:
+                    dist = [f"d{j}" for j in range(n)]
+                    with code.block("if piece == lo and i == 0 and t1 == t:"):
+                        for j in range(n):
+                            code(f"d{j} = {taud[j]}")
+                    with code.block("else:"):
+                        fresh = emit.disturbance(
+                            code, ints, "t1", x[:n], x[n:], self.model(code, L.H_PLANT)
+                        )
+                        for j in range(n):
+                            code(f"d{j} = {fresh[j]}")
+                    k1 = self.plant_rhs(code, "t1", x[:n], x[n:], dist)
+                else:
+                    k1 = self.plant_rhs(code, "t1", x[:n], x[n:], None)
+                k1 = x[n:] + k1
+                code("t_mid = min(ti + 0.5 * h, left)")
+                tmp = code.vector("y", [f"{x[j]} + (0.5 * h) * {k1[j]}" for j in range(2 * n)])
+                k2 = tmp[n:] + self.plant_rhs(code, "t_mid", tmp[:n], tmp[n:], None)
+                tmp = code.vector("y", [f"{x[j]} + (0.5 * h) * {k2[j]}" for j in range(2 * n)])
+                k3 = tmp[n:] + self.plant_rhs(code, "t_mid", tmp[:n], tmp[n:], None)
+                tmp = code.vector("y", [f"{x[j]} + h * {k3[j]}" for j in range(2 * n)])
+                k4 = tmp[n:] + self.plant_rhs(code, "min(ti + h, left)", tmp[:n], tmp[n:], None)
+                slopes = [f"{k1[j]} + 2.0 * ({k2[j]} + {k3[j]}) + {k4[j]}" for j in range(2 * n)]
+                new = code.vector(
+                    "xn", [f"{x[j]} + (h / 6.0) * ({slopes[j]})" for j in range(2 * n)]
+                )
+                for j in range(2 * n):
+                    code(f"x{j} = {new[j]}")
+        for j in range(2 * n):
+            code(f"w[{j}] = x{j}")
+        code(f"bound = floats[fset + {L.S_BOUND}]")
+        for j in range(2 * n):
+            bad = L.BAD_Q if j < n else L.BAD_DQ
+            with code.block(f"if not np.isfinite(x{j}) or abs(x{j}) > bound:"):
+                code(f"return {bad}, {j % n}, x{j}")
+        if observed:
+            for j in range(n):
+                with code.block(f"if not np.isfinite({_vec(n, L.V_STATE, j)}):"):
+                    code(f"return {L.BAD_STATE}, {j}, {_vec(n, L.V_STATE, j)}")
+        code(f"return {L.OK}, 0, 0.0")
+        return "@helper\ndef finish_instant(ints, floats, k, w):\n" + code.text()
+
+
+_PRELUDE = """
+# ---- generated by ndob.fast.specialize for one loop structure; do not edit ----
+from ndob.fast.kernel_loop import _bisect  # noqa: E402
+from ndob.fast.kernel_models import solve3  # noqa: E402
+
+TWO_PI = 2.0 * math.pi
+
+"""
+
+
+def source(ints: Sequence[int]) -> str:
+    """The generated module for this structure: `kernel_run`'s source with its step functions."""
+    template = (_HERE / "kernel_run.py").read_text()
+    if _STEP_IMPORT not in template:
+        raise RuntimeError("kernel_run.py no longer imports its step functions as expected")
+    loop = _Loop(ints)
+    parts = [template.replace(_STEP_IMPORT, ""), _PRELUDE, loop.control_instant(), "", ""]
+    parts += [loop.finish_instant(), ""]
+    return "\n".join(parts)
+
+
+def _digest(key: tuple[int, ...]) -> str:
+    h = hashlib.sha256(repr(key).encode())
+    h.update(sources_digest().encode())
+    for name in ("emit.py", "specialize.py", "_borrow.py"):
+        h.update((_HERE / name).read_bytes())
+    return h.hexdigest()[:20]
+
+
+def _write_once(path: Path, text: str) -> None:
+    """Create `path` with `text` unless it exists (never rewrite: numba keys on its mtime)."""
+    if path.is_file():
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as handle:
+            handle.write(text)
+        try:
+            os.link(tmp, path)  # atomic, and fails if another process got there first
+        except FileExistsError:
+            pass
+    finally:
+        os.unlink(tmp)
+
+
+def kernels(ints: np.ndarray) -> ModuleType:
+    """The generated module (with `run_loop`, `run_many`) for the structure of `ints`.
+
+    Raises `ValueError` when the structure has no specialised form (`reason_unspecialised`).
+    """
+    key = structure_key(ints)
+    with _LOCK:
+        if key in _LOADED:
+            return _LOADED[key]
+        why = reason_unspecialised(key)
+        if why is not None:
+            raise ValueError(why)
+        digest = _digest(key)
+        name = f"ndob_fast_spec_{digest}"
+        directory = kernel_directory()
+        try:
+            _write_once(directory / f"{name}.py", source(key))
+        except OSError:
+            directory = Path(tempfile.gettempdir()) / f"ndob-kernels-{os.getuid()}"
+            _write_once(directory / f"{name}.py", source(key))
+        spec = importlib.util.spec_from_file_location(name, directory / f"{name}.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        _LOADED[key] = module
+        return module
