@@ -1,8 +1,10 @@
 """`supports` and `simulate_compiled`: the compiled path behind `simulate(..., path=...)`.
 
 `simulate_compiled` returns the same `SimulationResult` as `ndob.simulation.loop.simulate`
-(same arrays, the same metadata assembled by the same code, plus `"path": "compiled"`) and
-raises the same `SimulationDiverged`, with the partial result in `.partial`.
+(same arrays, the same metadata assembled by the same code, plus `"path": "compiled"` and
+`"kernel"`: "specialized" when the loop ran in the kernel generated for its structure,
+`ndob.fast.specialize`, else "generic") and raises the same `SimulationDiverged`, with the
+partial result in `.partial`.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ import numpy as np
 from ndob._validate import FloatArray
 from ndob.errors import ConfigError
 from ndob.fast import layout as L
+from ndob.fast import specialize
+from ndob.fast.batch import KERNELS
 from ndob.fast.kernel_run import run_loop
 from ndob.fast.lower import LoweredLoop, Unsupported, lower
 from ndob.references import Reference
@@ -43,11 +47,27 @@ def failure_message(code: int, joint: int, value: float, t: float, names: tuple[
     return f"{label}[{names[joint]}] = {value:.3g} at t = {t:.6g} s"
 
 
-def run_lowered(lowered: LoweredLoop) -> tuple[np.ndarray, int, int, int, float]:
-    """(record (7, N+1, n), count, code, joint, value) of one lowered loop."""
+def choose_kernel(lowered: LoweredLoop, kernel: str) -> tuple[object, str]:
+    """(the `run_loop` to use, its label) for `kernel` = "auto", "specialized" or "generic"."""
+    if kernel not in KERNELS:
+        raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}, not {kernel!r}")
+    if kernel != "generic":
+        why = specialize.reason_unspecialised(specialize.structure_key(lowered.ints))
+        if why is None:
+            return specialize.kernels(lowered.ints).run_loop, "specialized"
+        if kernel == "specialized":
+            raise ConfigError(f"no specialised kernel for this loop: {why}; use kernel='auto'")
+    return run_loop, "generic"
+
+
+def run_lowered(
+    lowered: LoweredLoop, kernel: str = "auto"
+) -> tuple[np.ndarray, int, int, int, float, str]:
+    """(record (7, N+1, n), count, code, joint, value, kernel label) of one lowered loop."""
+    run, label = choose_kernel(lowered, kernel)
     record = np.zeros((len(L.RECORDED), lowered.steps + 1, lowered.n_joints))
     metrics = np.zeros((L.N_METRICS, lowered.n_joints))
-    count, code, joint, value = run_loop(
+    count, code, joint, value = run(  # type: ignore[operator]
         lowered.ints,
         lowered.floats,
         lowered.initial_position,
@@ -57,7 +77,7 @@ def run_lowered(lowered: LoweredLoop) -> tuple[np.ndarray, int, int, int, float]
         metrics,
         np.zeros(L.workspace_size(lowered.n_joints)),
     )
-    return record, int(count), int(code), int(joint), float(value)
+    return record, int(count), int(code), int(joint), float(value), label
 
 
 def simulate_compiled(
@@ -68,17 +88,20 @@ def simulate_compiled(
     initial_position: FloatArray | None = None,
     initial_velocity: FloatArray | None = None,
     metadata: dict[str, object] | None = None,
+    kernel: str = "auto",
 ) -> SimulationResult:
     """Run the sampled-data loop in the compiled kernel; same contract as `simulate`.
 
-    Raises `ConfigError` when the configuration has no compiled form (see `supports`).
+    `kernel`: "auto" (the specialised kernel when the structure has one, else the generic
+    one), "specialized" or "generic". Raises `ConfigError` when the configuration has no
+    compiled form (see `supports`).
     """
     lowered = lower(plant, controller, reference, settings, initial_position, initial_velocity)
     if isinstance(lowered, Unsupported):
         raise ConfigError(
             f"the compiled path does not support this configuration: {lowered.reason}"
         )
-    record, count, code, joint, value = run_lowered(lowered)
+    record, count, code, joint, value, label = run_lowered(lowered, kernel)
     n, period = lowered.n_joints, settings.control_period
     rec = _Recorder(0, n)
     rec.t = np.arange(lowered.steps + 1) * period  # type: ignore[assignment]
@@ -88,7 +111,7 @@ def simulate_compiled(
     if code != L.OK:
         t_fail = (count - 1) * period + period
         failure = failure_message(code, joint, value, t_fail, plant.model.joint_names)
-    meta = {**(metadata or {}), "path": "compiled"}
+    meta = {**(metadata or {}), "path": "compiled", "kernel": label}
     result = _assemble(rec, plant, controller, settings, meta, failure)  # type: ignore[arg-type]
     if failure is not None:
         raise diverged(failure, float(rec.t[rec.count - 1] + period), result)

@@ -153,6 +153,12 @@ def _erratum(
     return lines
 
 
+def _path_label(case: dict[str, Any]) -> str:
+    """ "python", or "compiled (specialized kernel)" / "compiled (generic kernel)"."""
+    path, kernel = str(case.get("path")), case.get("kernel")
+    return f"{path} ({kernel} kernel)" if path == "compiled" and kernel else path
+
+
 def write_report(
     path: Path,
     scenario: dict[str, Any],
@@ -176,7 +182,7 @@ def write_report(
         f"Scenario file: `{Path(scenario['source']).name}`. Simulated {sim['duration']} s; control "
         f"period {sim['control_period']} s with zero-order hold; plant integrated by "
         f"{sim['integrator']} at {sim['plant_step']} s (mode {sim['mode']}); path(s): "
-        + ", ".join(sorted({str(m.get("path")) for m in metrics["cases"].values()}))
+        + ", ".join(sorted({_path_label(m) for m in metrics["cases"].values()}))
         + ".",
         "",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in metrics["versions"].items()) + ".",

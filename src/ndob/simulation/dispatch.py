@@ -5,7 +5,9 @@
   takes the compiled kernel whenever it supports the configuration.
 - `mode="continuous"`: the `solve_ivp` reference mode of `ndob.simulation.continuous`.
 
-The path taken and the reason are stored in `result.metadata["path"]` / `["path_reason"]`.
+The path taken and the reason are stored in `result.metadata["path"]` / `["path_reason"]`;
+a compiled run also records which kernel ran it in `["kernel"]` ("specialized": generated
+for the loop's structure, or "generic"; see `ndob.fast.specialize`).
 """
 
 from __future__ import annotations
