@@ -242,9 +242,7 @@ def reference(code: Code, ints: Sequence[int], t: str) -> tuple[Vector, Vector, 
         pos = []
         for j in range(n):
             period, phase = f"floats[{f + n + j}]", code.fresh("phase")
-            code(f"{phase} = np.fmod({t}, {period})")
-            with code.block(f"if {phase} < 0.0:"):
-                code(f"{phase} += {period}")
+            code(f"{phase} = floor_mod({t}, {period})")
             first = code.fresh("first")
             code(f"{first} = {phase} < 0.5 * {period} - 1e-12 * {period}")
             code(f"{first} = {first} or abs({phase} - {period}) <= 1e-12 * {period}")

@@ -87,6 +87,23 @@ def _sign(v):  # type: ignore[no-untyped-def]
 
 
 @helper
+def floor_mod(t, period):  # type: ignore[no-untyped-def]
+    """t mod period in [0, period) for period > 0: numpy.mod's value, to the last bit.
+
+    For 0 ≤ t < 2 period that value is t or t − period, and the subtraction is exact
+    (Sterbenz: period ≤ t ≤ 2 period), so the slow `fmod` call is needed only beyond.
+    """
+    if 0.0 <= t < period:
+        return t
+    if period <= t < 2.0 * period:
+        return t - period
+    phase = np.fmod(t, period)
+    if phase < 0.0:
+        phase += period
+    return phase
+
+
+@helper
 def disturbance(ints, floats, w, t, q, dq, out):  # type: ignore[no-untyped-def]
     """w[out] ← τ_d(t, q, q̇) of the plant: the sum of its terms, in order."""
     n = ints[H_N]
@@ -136,9 +153,7 @@ def reference(ints, floats, w, t):  # type: ignore[no-untyped-def]
     if kind == REF_SQUARE:
         for j in range(n):
             period = floats[f + n + j]
-            phase = np.fmod(t, period)
-            if phase < 0.0:
-                phase += period
+            phase = floor_mod(t, period)
             first = phase < 0.5 * period - 1e-12 * period
             first = first or abs(phase - period) <= 1e-12 * period
             sign = 1.0 if first else -1.0

@@ -4,10 +4,11 @@ The generic kernel (`kernel_loop`, `kernel_terms`) reads what each component *is
 the spec at every call and keeps every vector in the workspace; that dispatch and memory
 traffic cost about three times the arithmetic. For a Monte Carlo, where thousands of loops
 share one structure and differ only in numbers, `kernels(ints)` generates the two step
-functions of `kernel_loop` (`control_instant`, `finish_instant`, same contract) as
-straight-line scalar code for that structure (`ndob.fast.emit`), pastes them beside the
-source of `kernel_run` (so `run_loop` and `run_many` are the same code, compiled against
-them) and imports the result.
+functions of `kernel_loop` (`control_instant`, `finish_instant`) and the `reference` of
+`kernel_terms`, with the same contracts, as straight-line scalar code for that structure
+(`ndob.fast.emit`), pastes them beside the source of `kernel_run` (so `run_loop`,
+`scan_plateaus` and `run_many` are the same code, compiled against them) and imports the
+result.
 
 - The structure is `structure_key(ints)`: the spec's ints without the entries that vary
   between samples of one scenario (number of control periods, of breakpoints, and the
@@ -42,6 +43,7 @@ from ndob.fast.emit import Code, Vector
 
 _HERE = Path(__file__).resolve().parent
 _STEP_IMPORT = "from ndob.fast.kernel_loop import control_instant, finish_instant\n"
+_REFERENCE_IMPORT = "from ndob.fast.kernel_terms import reference\n"
 _VARYING = (L.H_STEPS, L.H_NBREAK, L.H_FSET, L.H_MIN_STRETCH)
 _LOADED: dict[tuple[int, ...], ModuleType] = {}
 _LOCK = threading.Lock()
@@ -134,6 +136,7 @@ class _Loop:
             out = emit.matvec(code, kp, e, "kpe")
             cmd = code.vector("cmd", [f"{ddqd[j]} + {t3[j]} + {out[j]}" for j in range(n)])
             m, bias = model.dynamics(qm, dqm)
+            self.stash(code, m, bias)
             mc = emit.matvec(code, m, cmd, "mcmd")
             return code.vector("law", [f"{mc[j]} + {bias[j]}" for j in range(n)])
         t3 = emit.matvec(code, kp, e, "kpe")
@@ -141,6 +144,57 @@ class _Loop:
         t3 = code.vector("pd", [f"{t3[j]} + {out[j]}" for j in range(n)])
         grav = model.gravity()
         return code.vector("law", [f"{t3[j]} + {grav[j]}" for j in range(n)])
+
+    def _shares_law_dynamics(self) -> bool:
+        """The observer evaluates M(q_m), C q̇_m + G of its model, as the computed torque did."""
+        ctc = self.ints[self.ints[L.H_LAW]] == L.LAW_COMPUTED_TORQUE
+        return ctc and self.obs_kind in (L.OBS_PAPER, L.OBS_ACCELERATION)
+
+    def stash(self, code: Code, m: emit.Matrix, bias: Vector) -> None:
+        """Keep the law's M(q_m) and bias in the workspace (slab B, row T4) for the observer."""
+        if not self._shares_law_dynamics():
+            return
+        n, slab = self.n, L.N_VEC * self.n + L.M_B * self.n * self.n
+        for i in range(n):
+            for j in range(n):
+                if m[i][j] != "0.0":
+                    code(f"w[{slab + i * n + j}] = {m[i][j]}")
+        _store(code, n, L.V_T4, bias)
+
+    def observer_dynamics(self, code: Code, qm: Vector, dqm: Vector) -> tuple[emit.Matrix, Vector]:
+        """M(q_m), C q̇_m + G(q_m) of the observer's model: the law's, stashed, when its model's
+        numbers are the law model's (the same operations on the same values), else computed."""
+        model = self.model(code, L.H_OBS_MODEL)
+        if not self._shares_law_dynamics():
+            return model.dynamics(qm, dqm)
+        n, slab = self.n, L.N_VEC * self.n + L.M_B * self.n * self.n
+        law_f = self.ints[self.ints[L.H_LAW_MODEL] + 1]
+        obs_f = self.ints[self.ints[L.H_OBS_MODEL] + 1]
+        used = (0, 1, 2, 3, 4, 7)  # p1..p5 and g: all M and the bias depend on
+        same = " and ".join(f"floats[{law_f + i}] == floats[{obs_f + i}]" for i in used)
+        probe = Code()  # the pattern of exact zeros of the SCARA's M
+        pattern, _ = emit.Scara(probe, 0, False).dynamics(["q0", "q1"], ["v0", "v1"])
+        m = [
+            [code.fresh("om") if pattern[i][j] != "0.0" else "0.0" for j in range(n)]
+            for i in range(n)
+        ]
+        bias = [code.fresh("ob") for _ in range(n)]
+        with code.block(f"if {same}:"):
+            for i in range(n):
+                for j in range(n):
+                    if m[i][j] != "0.0":
+                        code(f"{m[i][j]} = w[{slab + i * n + j}]")
+            for j in range(n):
+                code(f"{bias[j]} = {_vec(n, L.V_T4, j)}")
+        with code.block("else:"):
+            fresh_m, fresh_bias = model.dynamics(qm, dqm)
+            for i in range(n):
+                for j in range(n):
+                    if m[i][j] != "0.0":
+                        code(f"{m[i][j]} = {fresh_m[i][j]}")
+            for j in range(n):
+                code(f"{bias[j]} = {fresh_bias[j]}")
+        return m, bias
 
     def estimate(self, code: Code, qm: Vector, dqm: Vector, state: Vector) -> Vector:
         """τ̂_d (`kernel_terms.observer_estimate`)."""
@@ -156,6 +210,24 @@ class _Loop:
         p = emit.matvec(code, m, dqm, "mdq")
         r = code.vector("resid", [f"{p[j]} - {state[j]}" for j in range(n)])
         return emit.matvec(code, emit.spec_matrix(self.obs_f, n), r, "hat")
+
+    def reference_rows(self, code: Code) -> tuple[Vector, Vector, Vector]:
+        """(q_d, q̇_d, q̈_d) as written by `reference`: rows, or "0.0" where it writes zeros."""
+        kind = self.ints[self.ints[L.H_REF]]
+        rows = [_load(code, self.n, L.V_QD, "qd")]
+        for row in (L.V_DQD, L.V_DDQD):
+            moving = kind in (L.REF_SINUSOID, L.REF_QUINTIC)
+            rows.append(_load(code, self.n, row, "ref") if moving else ["0.0"] * self.n)
+        return rows[0], rows[1], rows[2]
+
+    def reference(self) -> str:
+        """Rows QD, DQD, DDQD ← the reference at t (`kernel_terms.reference`)."""
+        code = Code()
+        for row, values in zip(
+            (L.V_QD, L.V_DQD, L.V_DDQD), emit.reference(code, self.ints, "t"), strict=True
+        ):
+            _store(code, self.n, row, values)
+        return "@helper\ndef reference(ints, floats, w, t):\n" + code.text()
 
     def control_instant(self) -> str:
         n, ints = self.n, self.ints
@@ -178,9 +250,8 @@ class _Loop:
                 f"{_vec(n, L.V_DDQ, j)} = 0.0 if k == 0 else ({dqm[j]} - {_vec(n, L.V_DQ_PREV, j)}) / period"
             )
         _store(code, n, L.V_DQ_PREV, dqm)
-        ref = emit.reference(code, ints, "t")
-        for row, values in zip((L.V_QD, L.V_DQD, L.V_DDQD), ref, strict=True):
-            _store(code, n, row, values)
+        code("reference(ints, floats, w, t)")
+        ref = self.reference_rows(code)
         with code.block("if k == 0:"):
             alpha = f"floats[{self.obs_f}]"
             if self.obs_kind == L.OBS_PAPER:
@@ -224,7 +295,7 @@ class _Loop:
         model = self.model(code, L.H_OBS_MODEL)
         if kind == L.OBS_PAPER:
             qd, dqd = _load(code, n, L.V_QD, "qd"), _load(code, n, L.V_DQD, "dqd")
-            m, bias = model.dynamics(qm, dqm)
+            m, bias = self.observer_dynamics(code, qm, dqm)
             alpha, gamma = f"floats[{f}]", f"floats[{f + 1}]"
             sign = f"({float(self.obs_sign)!r})"
             s = code.vector(
@@ -238,7 +309,7 @@ class _Loop:
             return model.solve(m, rhs)
         if kind == L.OBS_ACCELERATION:
             ddq = _load(code, n, L.V_DDQ, "ddq")
-            m, bias = model.dynamics(qm, dqm)
+            m, bias = self.observer_dynamics(code, qm, dqm)
             t1 = emit.matvec(code, m, ddq, "mddq")
             t1 = code.vector(
                 "res", [f"{t1[j]} + {bias[j]} - tau{j} - {state[j]}" for j in range(n)]
@@ -328,6 +399,7 @@ _PRELUDE = """
 # ---- generated by ndob.fast.specialize for one loop structure; do not edit ----
 from ndob.fast.kernel_loop import _bisect  # noqa: E402
 from ndob.fast.kernel_models import solve3  # noqa: E402
+from ndob.fast.kernel_terms import floor_mod  # noqa: E402
 
 TWO_PI = 2.0 * math.pi
 
@@ -337,10 +409,12 @@ TWO_PI = 2.0 * math.pi
 def source(ints: Sequence[int]) -> str:
     """The generated module for this structure: `kernel_run`'s source with its step functions."""
     template = (_HERE / "kernel_run.py").read_text()
-    if _STEP_IMPORT not in template:
-        raise RuntimeError("kernel_run.py no longer imports its step functions as expected")
+    for line in (_STEP_IMPORT, _REFERENCE_IMPORT):
+        if line not in template:
+            raise RuntimeError(f"kernel_run.py no longer has the line {line!r}")
+        template = template.replace(line, "")
     loop = _Loop(ints)
-    parts = [template.replace(_STEP_IMPORT, ""), _PRELUDE, loop.control_instant(), "", ""]
+    parts = [template, _PRELUDE, loop.reference(), "", "", loop.control_instant(), "", ""]
     parts += [loop.finish_instant(), ""]
     return "\n".join(parts)
 
