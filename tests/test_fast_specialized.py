@@ -131,3 +131,26 @@ def test_generated_module_is_written_once_and_cached_for_the_next_process(tmp_pa
     assert file1 == file2 and file1.startswith(str(tmp_path))
     assert int(hits1) == 0 and int(hits2) >= 1
     assert len(list(tmp_path.glob("ndob_fast_spec_*.py"))) == 1
+
+
+def test_floor_mod_is_numpy_mod_to_the_bit() -> None:
+    """The square wave's phase without fmod below two periods equals numpy.mod exactly."""
+    from numba import njit
+
+    from ndob.fast.kernel_terms import floor_mod
+
+    call = njit(lambda t, period: floor_mod(t, period))  # helpers have no Python wrapper
+    rng = np.random.default_rng(5)
+    periods = np.concatenate([rng.uniform(1e-3, 20.0, 300), [0.1, 0.3, 10.0, 2.0**-20]])
+    for period in periods:
+        ks = np.arange(0, 2000)
+        times = np.concatenate([
+            ks * 1e-3,  # control instants
+            period * np.array([0.5, 1.0, 1.5, 2.0, 2.5, 3.0]),
+            np.nextafter(period * np.array([1.0, 2.0]), 0.0),
+            rng.uniform(-3.0 * period, 40.0 * period, 50),
+        ])  # fmt: skip
+        got = np.array([call(float(t), float(period)) for t in times])
+        want = np.mod(times, period)
+        np.testing.assert_array_equal(got, want)
+        assert np.all(np.signbit(got) == np.signbit(want))
