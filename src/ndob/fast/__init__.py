@@ -13,10 +13,20 @@ with the same generator calls):
   lower and stack the items once and reuse them);
 - `lower(...) -> LoweredLoop | Unsupported`: the flat spec itself.
 
-The first call in a fresh environment compiles the kernels (about 25–45 s on a 2-core
-machine); numba caches them on disk beside the sources, so later processes load them in
-about a second. `_cache.clear_stale_cache` drops that cache when any kernel source changes
-(numba alone only notices changes to a function's own file).
+Two kernels run the same loop. The *generic* one (`kernel_loop`, `kernel_terms`,
+`kernel_models`, `kernel_run`) reads what each component is from the spec as it runs. For
+SCARA loops, `specialize` generates a kernel for the loop's structure (the component kinds,
+not their numbers) as straight-line scalar code: same results to the last bit, 2–3× faster.
+`kernel="auto"` (the default everywhere) takes the specialised kernel when there is one and
+records the choice (`metadata["kernel"]`, `BatchMetrics.kernel`).
+
+The first call in a fresh environment compiles the generic kernels (about 25–45 s on a
+2-core machine) or a specialised one (about 10 s); numba caches them on disk (beside the
+sources, and beside the generated modules in `specialize.kernel_directory()`), so later
+processes load them in about a second. `_cache.clear_stale_cache` drops the generic cache
+when any kernel source changes (numba alone only notices changes to a function's own
+file); generated modules are named by a hash of every kernel source, so an edit makes new
+ones.
 
 Anything else (Pinocchio or DH models, `NonlinearObserver` with Python callables,
 `solve_ivp` plants, subclasses of the supported types) is reported unsupported and stays

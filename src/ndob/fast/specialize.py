@@ -113,6 +113,7 @@ def _write_once(path: Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w") as handle:
             handle.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; it is only generated code
         try:
             os.link(tmp, path)  # atomic, and fails if another process got there first
         except FileExistsError:

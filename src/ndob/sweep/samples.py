@@ -147,7 +147,7 @@ def evaluate_chunk(task: ChunkTask) -> ChunkResult:
             scenarios[i] = sample_scenario(task.scenario, design, i)
         except NdobError as exc:
             for case in design.cases:
-                rows[i, case] = _row(base, case, _failed_values(names), False, str(exc))
+                rows[i, case] = _row(base, case, _failed_values(names), False, str(exc), None)
             continue
         for case in design.cases:
             try:
@@ -158,9 +158,10 @@ def evaluate_chunk(task: ChunkTask) -> ChunkResult:
                     continue
                 result = run_case(scenarios[i], case)
                 values = _metric_values(compute_metrics(result).to_dict(), names)
-                rows[i, case] = _row(base, case, values, result.diverged, result.error)
+                path = _path_label(result.metadata)
+                rows[i, case] = _row(base, case, values, result.diverged, result.error, path)
             except NdobError as exc:
-                rows[i, case] = _row(base, case, _failed_values(names), False, str(exc))
+                rows[i, case] = _row(base, case, _failed_values(names), False, str(exc), None)
     if batch:
         _run_batch(batch, rows, scenarios, names, task.threads)
     timeseries = {
@@ -194,12 +195,26 @@ def _run_batch(
             if m["diverged"]:
                 # The kernel reports only the instant; the loop's own message names the variable.
                 error = run_case(scenarios[i], case).error
-            rows[i, case] = _row(
-                rows[i, case], case, _metric_values(m, names), bool(m["diverged"]), error
-            )
+            values = _metric_values(m, names)
+            path = f"compiled-{m['kernel']}"
+            rows[i, case] = _row(rows[i, case], case, values, bool(m["diverged"]), error, path)
 
 
-def _row(base: Row, case: str, metrics: dict[str, float], diverged: bool, error: str | None) -> Row:
+def _path_label(metadata: dict[str, Any]) -> str:
+    """How a run was computed: "python", "compiled-specialized" or "compiled-generic"."""
+    path = str(metadata.get("path", "python"))
+    return f"{path}-{metadata['kernel']}" if path == "compiled" else path
+
+
+def _row(
+    base: Row,
+    case: str,
+    metrics: dict[str, float],
+    diverged: bool,
+    error: str | None,
+    path: str | None,
+) -> Row:
+    """One table row; `path` says how it was computed (None: it failed before running)."""
     params = {k: v for k, v in base.items() if k != "sample"}
     return {
         "sample": base["sample"],
@@ -208,6 +223,7 @@ def _row(base: Row, case: str, metrics: dict[str, float], diverged: bool, error:
         **metrics,
         "diverged": diverged,
         "error": error,
+        "path": path,
     }
 
 

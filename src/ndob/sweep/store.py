@@ -53,6 +53,7 @@ def table_schema(design: Design, joint_names: Sequence[str]) -> pa.Schema:
         fields += [pa.field(c, kind) for c in p.columns()]
     fields += [pa.field(c, pa.float64()) for c in metric_columns(joint_names)]
     fields += [pa.field("diverged", pa.bool_()), pa.field("error", pa.string())]
+    fields += [pa.field("path", pa.string())]  # python, compiled-specialized, compiled-generic
     return pa.schema(fields)
 
 
