@@ -154,3 +154,16 @@ def test_floor_mod_is_numpy_mod_to_the_bit() -> None:
         want = np.mod(times, period)
         np.testing.assert_array_equal(got, want)
         assert np.all(np.signbit(got) == np.signbit(want))
+
+
+def test_unwritable_kernel_directory_falls_back_to_the_generic_kernel(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    def refuse(ints):  # type: ignore[no-untyped-def]
+        raise PermissionError("read-only file system")
+
+    monkeypatch.setattr(specialize, "kernels", refuse)
+    parts = case("scara-paper-corrected")
+    with pytest.warns(RuntimeWarning, match="generic kernel"):
+        result = fast.simulate_compiled(*parts)
+    assert result.metadata["kernel"] == "generic"
+    with pytest.raises(ConfigError, match="could not be written"):
+        fast.simulate_compiled(*parts, kernel="specialized")

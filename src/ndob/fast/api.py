@@ -15,7 +15,6 @@ from ndob._validate import FloatArray
 from ndob.errors import ConfigError
 from ndob.fast import layout as L
 from ndob.fast import specialize
-from ndob.fast.batch import KERNELS
 from ndob.fast.kernel_run import run_loop
 from ndob.fast.lower import LoweredLoop, Unsupported, lower
 from ndob.references import Reference
@@ -49,15 +48,8 @@ def failure_message(code: int, joint: int, value: float, t: float, names: tuple[
 
 def choose_kernel(lowered: LoweredLoop, kernel: str) -> tuple[object, str]:
     """(the `run_loop` to use, its label) for `kernel` = "auto", "specialized" or "generic"."""
-    if kernel not in KERNELS:
-        raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}, not {kernel!r}")
-    if kernel != "generic":
-        why = specialize.reason_unspecialised(specialize.structure_key(lowered.ints))
-        if why is None:
-            return specialize.kernels(lowered.ints).run_loop, "specialized"
-        if kernel == "specialized":
-            raise ConfigError(f"no specialised kernel for this loop: {why}; use kernel='auto'")
-    return run_loop, "generic"
+    module = specialize.select(lowered.ints, kernel)
+    return (run_loop, "generic") if module is None else (module.run_loop, "specialized")
 
 
 def run_lowered(

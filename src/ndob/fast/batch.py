@@ -139,21 +139,10 @@ def _noise(batch: StackedLoops, rows: np.ndarray) -> np.ndarray:
     return out
 
 
-#: Accepted values of `kernel`.
-KERNELS = ("auto", "specialized", "generic")
-
-
 def _kernel(key: tuple[int, ...], choice: str) -> tuple[Callable[..., None], str]:
     """The batch kernel for one structure and the label recorded for its samples."""
-    if choice not in KERNELS:
-        raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}, not {choice!r}")
-    if choice != "generic":
-        why = specialize.reason_unspecialised(key)
-        if why is None:
-            return specialize.kernels(np.array(key)).run_many, "specialized"
-        if choice == "specialized":
-            raise ConfigError(f"no specialised kernel for this loop: {why}; use kernel='auto'")
-    return run_many, "generic"
+    module = specialize.select(np.array(key), choice)
+    return (run_many, "generic") if module is None else (module.run_many, "specialized")
 
 
 def run_batch_arrays(

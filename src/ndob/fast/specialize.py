@@ -30,12 +30,14 @@ import os
 import sys
 import tempfile
 import threading
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 
+from ndob.errors import ConfigError
 from ndob.fast import layout as L
 from ndob.fast._cache import sources_digest
 from ndob.fast.emit_loop import StepFunctions
@@ -149,3 +151,31 @@ def kernels(ints: np.ndarray) -> ModuleType:
         spec.loader.exec_module(module)
         _LOADED[key] = module
         return module
+
+
+#: Accepted values of `kernel` wherever a compiled loop runs.
+KERNELS = ("auto", "specialized", "generic")
+
+
+def select(ints: np.ndarray, kernel: str) -> ModuleType | None:
+    """The generated module to run this structure in, or None for the generic kernel.
+
+    `kernel`: "auto" (generated when the structure has a specialised form and its module
+    can be written and loaded, else generic, with a warning in the latter case),
+    "specialized" (a `ConfigError` saying why when it cannot be) or "generic".
+    """
+    if kernel not in KERNELS:
+        raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}, not {kernel!r}")
+    if kernel == "generic":
+        return None
+    why = reason_unspecialised(structure_key(ints))
+    if why is None:
+        try:
+            return kernels(ints)
+        except OSError as exc:
+            why = f"its generated kernel could not be written or loaded ({exc})"
+            if kernel == "auto":
+                warnings.warn(f"using the generic kernel: {why}", RuntimeWarning, stacklevel=2)
+    if kernel == "specialized":
+        raise ConfigError(f"no specialised kernel for this loop: {why}; use kernel='auto'")
+    return None
