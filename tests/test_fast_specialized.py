@@ -167,3 +167,22 @@ def test_unwritable_kernel_directory_falls_back_to_the_generic_kernel(monkeypatc
     assert result.metadata["kernel"] == "generic"
     with pytest.raises(ConfigError, match="could not be written"):
         fast.simulate_compiled(*parts, kernel="specialized")
+
+
+def test_prune_deletes_only_old_files_of_other_versions(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    current = tmp_path / f"ndob_fast_spec_{specialize.source_version()}_aaaaaaaaaaaa.py"
+    old_other = tmp_path / "ndob_fast_spec_0000000000_bbbbbbbbbbbb.py"
+    new_other = tmp_path / "ndob_fast_spec_0000000000_cccccccccccc.py"
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    old_cache = cache / f"{old_other.stem}.run_loop-10.py311.nbi"
+    for path in (current, old_other, new_other, old_cache):
+        path.write_text("# generated\n")
+    now = 1e9
+    long_ago = now - specialize.STALE_AFTER - 1.0
+    for path in (current, old_other, old_cache):
+        os.utime(path, (long_ago, long_ago))
+    os.utime(new_other, (now - 60.0, now - 60.0))
+    assert specialize.prune(tmp_path, now=now) == [old_other]
+    assert current.exists() and new_other.exists()
+    assert not old_other.exists() and not old_cache.exists()

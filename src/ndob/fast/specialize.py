@@ -14,9 +14,10 @@ result.
   between samples of one scenario (number of control periods, of breakpoints, and the
   settings offset behind them). Numbers stay in `floats`, read at fixed offsets.
 - Generated modules live in `kernel_directory()` (`$NDOB_KERNEL_DIR`, else the user cache
-  directory), named by a hash of the key and of every kernel source, so an edit to any of
-  them makes new files rather than reusing stale ones; numba caches each module's machine
-  code beside it. A file, once written, is never rewritten (numba would recompile).
+  directory), named by a hash of every kernel source and one of the key, so an edit to any
+  of them makes new files rather than reusing stale ones; numba caches each module's
+  machine code beside it. A file, once written, is never rewritten (numba would
+  recompile). Files of other source versions are pruned after a week (`prune`).
 - Only loops whose every model is the SCARA are specialised (`reason_unspecialised` says
   why not); the others use the generic kernel. The results are those of the generic
   kernel to the last bit (`tests/test_fast_path.py`).
@@ -30,6 +31,7 @@ import os
 import sys
 import tempfile
 import threading
+import time
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -98,12 +100,43 @@ def source(ints: Sequence[int]) -> str:
     return "\n".join(parts)
 
 
-def _digest(key: tuple[int, ...]) -> str:
-    h = hashlib.sha256(repr(key).encode())
-    h.update(sources_digest().encode())
+def source_version() -> str:
+    """A hash of every source a generated module depends on (the first part of its name)."""
+    h = hashlib.sha256(sources_digest().encode())
     for name in ("emit.py", "emit_loop.py", "specialize.py", "_borrow.py"):
         h.update((_HERE / name).read_bytes())
-    return h.hexdigest()[:20]
+    return h.hexdigest()[:10]
+
+
+def module_name(key: tuple[int, ...]) -> str:
+    """`ndob_fast_spec_<source version>_<structure hash>`."""
+    return (
+        f"ndob_fast_spec_{source_version()}_{hashlib.sha256(repr(key).encode()).hexdigest()[:12]}"
+    )
+
+
+#: Generated modules of another source version are deleted once this old (in seconds), so
+#: that a process still running an older ndob is not left without its files.
+STALE_AFTER = 7 * 24 * 3600.0
+
+
+def prune(directory: Path, now: float | None = None) -> list[Path]:
+    """Delete generated modules (and numba's cache of them) of other source versions that
+    have not been written for `STALE_AFTER`; the deleted module files."""
+    keep = f"ndob_fast_spec_{source_version()}_"
+    now = time.time() if now is None else now
+    removed = []
+    for path in directory.glob("ndob_fast_spec_*.py"):
+        try:
+            if path.name.startswith(keep) or now - path.stat().st_mtime < STALE_AFTER:
+                continue
+            for cached in (directory / "__pycache__").glob(f"{path.stem}.*"):
+                cached.unlink(missing_ok=True)
+            path.unlink(missing_ok=True)
+            removed.append(path)
+        except OSError:
+            continue
+    return removed
 
 
 def _write_once(path: Path, text: str) -> None:
@@ -136,9 +169,10 @@ def kernels(ints: np.ndarray) -> ModuleType:
         why = reason_unspecialised(key)
         if why is not None:
             raise ValueError(why)
-        digest = _digest(key)
-        name = f"ndob_fast_spec_{digest}"
+        name = module_name(key)
         directory = kernel_directory()
+        if not _LOADED:
+            prune(directory)
         try:
             _write_once(directory / f"{name}.py", source(key))
         except OSError:
