@@ -3,12 +3,9 @@
 Every compiled model, observer, law, reference and disturbance runs in at least one case,
 with sensor noise, torque saturation and model mismatch on in some. Each case is short
 (≤ 1 s at 1 kHz) so that the Python loop stays quick; the kernels are compiled once per
-machine (numba's on-disk cache), which dominates a first run of this file.
-
-Tolerance: every recorded array agrees to `ATOL` = 1e-9 absolute (in practice the paths
-agree to rounding, ~1e-15, because the kernel follows the Python loop's order of
-operations). Batch metrics agree with `compute_metrics` of the single runs to 1e-12
-relative (summation order differs only).
+machine (numba's on-disk cache), which dominates a first run of this file. The cases and
+the tolerances are in `fast_cases`; here every case runs in the generic kernel
+(`tests/test_fast_specialized.py` runs the SCARA cases in the generated ones).
 """
 
 from __future__ import annotations
