@@ -34,6 +34,13 @@ def _store(code: Code, n: int, row: int, values: Vector) -> None:
         code(f"{_vec(n, row, j)} = {values[j]}")
 
 
+def _assign(code: Code, names: Sequence[str], values: Sequence[str]) -> None:
+    """names[i] = values[i], skipping the literal zeros of a matrix pattern."""
+    for name, value in zip(names, values, strict=True):
+        if name != "0.0":
+            code(f"{name} = {value}")
+
+
 def _instant() -> Code:
     """A step function's body, opened with the period and the instant t = k T."""
     code = Code()
@@ -127,21 +134,14 @@ class StepFunctions:
             for i in range(n)
         ]
         bias = [code.fresh("ob") for _ in range(n)]
+        flat = [m[i][j] for i in range(n) for j in range(n)]
         with code.block(f"if {same}:"):
-            for i in range(n):
-                for j in range(n):
-                    if m[i][j] != "0.0":
-                        code(f"{m[i][j]} = w[{slab + i * n + j}]")
-            for j in range(n):
-                code(f"{bias[j]} = {_vec(n, L.V_T4, j)}")
+            _assign(code, flat, [f"w[{slab + k}]" for k in range(n * n)])
+            _assign(code, bias, [_vec(n, L.V_T4, j) for j in range(n)])
         with code.block("else:"):
             fresh_m, fresh_bias = model.dynamics(qm, dqm)
-            for i in range(n):
-                for j in range(n):
-                    if m[i][j] != "0.0":
-                        code(f"{m[i][j]} = {fresh_m[i][j]}")
-            for j in range(n):
-                code(f"{bias[j]} = {fresh_bias[j]}")
+            _assign(code, flat, [fresh_m[i][j] for i in range(n) for j in range(n)])
+            _assign(code, bias, fresh_bias)
         return m, bias
 
     def estimate(self, code: Code, qm: Vector, dqm: Vector, state: Vector) -> Vector:
@@ -304,25 +304,21 @@ class StepFunctions:
                 if self.exact:
                     dist = [f"d{j}" for j in range(n)]
                     with code.block("if piece == lo and i == 0 and t1 == t:"):
-                        for j in range(n):
-                            code(f"d{j} = {taud[j]}")
+                        _assign(code, dist, taud)
                     with code.block("else:"):
                         fresh = emit.disturbance(
                             code, ints, "t1", x[:n], x[n:], self.model(code, L.H_PLANT)
                         )
-                        for j in range(n):
-                            code(f"d{j} = {fresh[j]}")
+                        _assign(code, dist, fresh)
                     k1 = self.plant_rhs(code, "t1", x[:n], x[n:], dist)
                 else:
                     # Under a model mismatch the control instant evaluated this same stage.
                     k1 = [f"k1a{j}" for j in range(n)]
                     with code.block("if piece == lo and i == 0 and t1 == t:"):
-                        for j in range(n):
-                            code(f"k1a{j} = {_vec(n, L.V_T3, j)}")
+                        _assign(code, k1, [_vec(n, L.V_T3, j) for j in range(n)])
                     with code.block("else:"):
                         fresh = self.plant_rhs(code, "t1", x[:n], x[n:], None)
-                        for j in range(n):
-                            code(f"k1a{j} = {fresh[j]}")
+                        _assign(code, k1, fresh)
                 k1 = x[n:] + k1
                 code("t_mid = min(ti + 0.5 * h, left)")
                 tmp = code.vector("y", [f"{x[j]} + (0.5 * h) * {k1[j]}" for j in range(2 * n)])
