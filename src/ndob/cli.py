@@ -196,7 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     kinds = sub.add_parser(
         "kinds", help="list the component kinds a scenario can name, with their keys"
     )
-    kinds.add_argument("--role", choices=("disturbance", "reference", "law", "observer"))
+    kinds.add_argument(
+        "--role", choices=("disturbance", "reference", "law", "observer", "sensor", "command")
+    )
     kinds.set_defaults(func=_cmd_kinds)
 
     sweep = sub.add_parser(

@@ -37,7 +37,20 @@ at its own state, summed in order from 0. `output = "torque"`: `torque(f, i, ws,
 z, out)` adds a joint torque to `out` (n). `output = "wrench"`: `wrench(f, i, ws, t, q, dq,
 z, w)` writes a 6-vector acting at frame slot `i[0]`, which the loop maps with the plant's
 `add_frame_wrench`. A term with `state > 0` has internal states z, integrated with the
-plant's RK4 stages through `derivative(f, i, ws, t, q, dq, z, dz)`.
+plant's RK4 stages through `derivative(f, i, ws, t, q, dq, z, dz)`. Two optional kernels
+(`docs/friction.md`):
+
+- `step(f, i, ws, t, h, q, dq, z)`: z ← its states advanced over h at the frozen (q, q̇),
+  for states too stiff for explicit RK4 (LuGre's bristles). The loop then holds z through
+  the RK4 stages of (q, q̇) (its `derivative` is not integrated there) and calls `step` for
+  h/2 before and after every RK4 step (Strang splitting: second order, and as stable as
+  `step` is);
+- `hold(f, i, ws, t, q, dq, z, M, net, out, accel)`: constraint forces (Karnopp's
+  stick). At every evaluation of the plant's dynamics, with M = M(q) and net = τ + τ_d −
+  C q̇ − G (τ_d including this term's `torque`), it adds to `out` and to `net` the change of
+  its torque and sets accel[j] to the q̈_j it imposes on a joint it holds (the loop fills
+  accel with NaN and gives those joints exactly that q̈). Only `RigidBodyPlant` resolves
+  it; elsewhere (the continuous mode, `torque()` from Python) the term is its `torque`.
 
 **References** (`Reference`): `evaluate(f, i, ws, t, out)` writes q_d, q̇_d, q̈_d as the
 rows of `out` (3, n); `breakpoints(t_end)` (Python) lists the times where they jump.
@@ -140,6 +153,8 @@ class DisturbanceKernels(NamedTuple):
     output: str  # "torque" or "wrench"
     evaluate: Kernel  # `torque` or `wrench` (see the module docs)
     derivative: Kernel | None = None
+    step: Kernel | None = None  # z advanced over a plant step (see the module docs)
+    hold: Kernel | None = None  # constraint (sticking) forces (see the module docs)
 
 
 class ReferenceKernels(NamedTuple):
@@ -364,7 +379,8 @@ class Disturbance(_Kinded, ABC):
         plant: Any,
         state: ArrayLike | None = None,
     ) -> FloatArray:
-        """The term's contribution to τ_d at (t, q, q̇) of `plant` (z: its state, if any)."""
+        """The term's contribution to τ_d at (t, q, q̇) of `plant` (z: its state, required
+        for a stateful term)."""
         n = plant.n_joints
         frame = self.frame_name()
         frames = () if frame in (None, "tool") else (frame,)
@@ -375,6 +391,12 @@ class Disturbance(_Kinded, ABC):
             p = cache[(n, slot)] = self.pack(n, slot)
         qv = np.ascontiguousarray(joint_vector(q, n, "q"))
         dqv = np.ascontiguousarray(joint_vector(dq, n, "dq"))
+        if state is None and p.state:
+            raise ConfigError(
+                f"{type(self).__name__} has {p.state} internal states: its torque needs them "
+                "(state=...). Only the sampled-data loop with ndob's RigidBodyPlant integrates "
+                "disturbance states; the continuous mode and MuJoCo plants do not"
+            )
         z = np.zeros(p.state) if state is None else np.asarray(state, dtype=float)
         out = np.zeros(n)
         ws = _work(p.workspace)

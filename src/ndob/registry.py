@@ -20,7 +20,7 @@ from typing import Any
 
 from ndob.errors import ConfigError
 
-ROLES = ("disturbance", "reference", "law", "observer")
+ROLES = ("disturbance", "reference", "law", "observer", "sensor", "command")
 
 
 @dataclass(frozen=True)
@@ -139,15 +139,19 @@ class Registry(Mapping[tuple[str, str], Kind]):
 def _default() -> Registry:
     from ndob import references
     from ndob.controllers import laws, robust
-    from ndob.disturbances import friction, torques, wrench
+    from ndob.disturbances import collision, friction, torques, wrench
     from ndob.observers import eso, kalman, linear_dob, momentum, momentum2, nonlinear, tde
+    from ndob.sensing import actuators, sensors
 
     return Registry(
         (
             friction.STRIBECK,
             friction.DECLARED,
+            friction.LUGRE,
+            friction.DAHL,
             wrench.PAYLOAD,
             wrench.WRENCH,
+            collision.COLLISION,
             torques.CONSTANT,
             torques.STEP,
             torques.RAMP,
@@ -170,6 +174,14 @@ def _default() -> Registry:
             kalman.KALMAN,
             linear_dob.LINEAR_DOB,
             tde.TDE,
+            sensors.ENCODER,
+            sensors.VELOCITY,
+            sensors.SENSOR_DELAY,
+            sensors.SENSOR_LOSS,
+            actuators.LOW_PASS,
+            actuators.RATE_LIMIT,
+            actuators.COMMAND_DELAY,
+            actuators.COMMAND_LOSS,
         )
     )
 

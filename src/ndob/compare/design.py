@@ -27,6 +27,21 @@
     mass_scale = 1.2               # plant model × this (the controller keeps the nominal)
     payload_mass = 0.5             # kg added at the plant's tool
 
+Collision detection (optional; `ndob.analysis.collision`): with a `detection_threshold`,
+every run's τ̂_d goes through a static-threshold detector and its row gets
+`detection_delay`, `false_alarms_per_minute` and `missed_detections` (NaN without one):
+
+    detection_threshold = 5.0      # N·m: θ_j for every joint, a list: one per joint, or,
+    detection_statistic = "joint"  # with "norm", the one θ on ‖τ̂‖_W
+    detection_weights = [1.0, 1.0] # w_j of the norm (optional, "norm" only)
+    detection_hold_off = 0.05      # s a detection latches the alarm (default 0)
+    detection_window = 0.2         # s after an onset in which a detection counts (default 0.2)
+
+A case's collisions are its explicit `collision_times = [...]` (onsets, s) if given, else
+the onsets of its `collision` terms and the times where a `wrench` term's schedule turns
+on (zero to non-zero, t > 0); a case without any has no collisions, so every detection on
+it is a false alarm. Detections and onsets before `settle` are left out.
+
 A *sample* is one (bandwidth, disturbance case, noise level, seed); every method (observer,
 law) runs on every sample, so methods are compared on paired draws. The main samples use
 `bandwidth` over every case, noise level and seed; the trade-off samples add, for each of
@@ -43,6 +58,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ndob.analysis.collision import STATISTICS, Detector, schedule_onsets
 from ndob.errors import ConfigError
 from ndob.io.files import check_name
 
@@ -59,8 +75,15 @@ KEYS = {
     "settle",
     "chunk_size",
     "cases",
+    "detection_threshold",
+    "detection_statistic",
+    "detection_weights",
+    "detection_hold_off",
+    "detection_window",
 }
-CASE_KEYS = {"terms", "mass_scale", "payload_mass", "label"}
+CASE_KEYS = {"terms", "mass_scale", "payload_mass", "label", "collision_times"}
+#: Default `detection_window`, s.
+DETECTION_WINDOW = 0.2
 
 
 @dataclass(frozen=True)
@@ -84,6 +107,10 @@ class DisturbanceCase:
     mass_scale: float = 1.0
     payload_mass: float = 0.0
     label: str = ""
+    #: `collision_times` as given (None: derived from the terms, see `collisions`).
+    collision_times: tuple[float, ...] | None = None
+    #: The onsets of the case's collisions, s (module docs).
+    collisions: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -108,6 +135,9 @@ class CompareDesign:
     noise_case: str | None
     settle: float
     chunk_size: int
+    #: The collision detector (None: no detection metrics) and its scoring window, s.
+    detector: Detector | None = None
+    detection_window: float = DETECTION_WINDOW
 
     def case(self, name: str) -> DisturbanceCase:
         return next(c for c in self.cases if c.name == name)
@@ -136,7 +166,11 @@ class CompareDesign:
             "methods": [
                 [m.observer, m.law, list(m.law_keys), list(m.observer_keys)] for m in self.methods
             ],
-            "cases": [[c.name, list(c.terms), c.mass_scale, c.payload_mass] for c in self.cases],
+            "cases": [
+                [c.name, list(c.terms), c.mass_scale, c.payload_mass]
+                + ([list(c.collision_times)] if c.collision_times is not None else [])
+                for c in self.cases
+            ],
             "bandwidth": self.bandwidth,
             "noise": list(self.noise_levels),
             "seeds": self.seeds,
@@ -145,6 +179,15 @@ class CompareDesign:
             "noise_case": self.noise_case,
             "settle": self.settle,
         }
+        if self.detector is not None:  # absent from older designs: their fingerprints hold
+            d = self.detector
+            body["detection"] = [
+                d.statistic,
+                d.threshold,
+                d.weights,
+                d.hold_off,
+                self.detection_window,
+            ]
         return json.dumps(body, sort_keys=True, default=str)
 
 
@@ -250,6 +293,7 @@ def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesig
     noise = _numbers(where, "noise_levels", raw.get("noise_levels", [0.0]), strict=False)
     if not noise:
         raise ConfigError(f"{where}: 'noise_levels' must not be empty")
+    detector, window = _detection(raw, where)
     return CompareDesign(
         methods=tuple(methods),
         cases=cases,
@@ -263,7 +307,49 @@ def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesig
         noise_case=noise_case,
         settle=_number(where, "settle", raw.get("settle", 0.5), 0.0),
         chunk_size=_integer(where, "chunk_size", raw.get("chunk_size", 4), 1),
+        detector=detector,
+        detection_window=window,
     )
+
+
+def _detection(raw: dict[str, Any], where: str) -> tuple[Detector | None, float]:
+    """The detector of the `detection_*` keys (None without `detection_threshold`)."""
+    keys = [k for k in raw if k.startswith("detection_")]
+    window = _number(
+        where, "detection_window", raw.get("detection_window", DETECTION_WINDOW), 0.0, True
+    )
+    if "detection_threshold" not in raw:
+        if keys:
+            raise ConfigError(
+                f"{where}: {keys[0]!r} needs 'detection_threshold' (the detector's threshold)"
+            )
+        return None, window
+    theta = raw["detection_threshold"]
+    if isinstance(theta, list):
+        if not theta:
+            raise ConfigError(f"{where}: 'detection_threshold' must not be an empty list")
+        threshold: Any = _numbers(where, "detection_threshold", theta, strict=True)
+    else:
+        threshold = _number(where, "detection_threshold", theta, 0.0, strict=True)
+    statistic = raw.get("detection_statistic", "joint")
+    if statistic not in STATISTICS:
+        raise ConfigError(
+            f"{where}: detection_statistic = {statistic!r} is not one of {', '.join(STATISTICS)}"
+        )
+    weights: Any = None
+    if "detection_weights" in raw:
+        w = raw["detection_weights"]
+        weights = (
+            _numbers(where, "detection_weights", w, strict=False)
+            if isinstance(w, list)
+            else _number(where, "detection_weights", w, 0.0)
+        )
+    hold = _number(where, "detection_hold_off", raw.get("detection_hold_off", 0.0), 0.0)
+    try:
+        detector = Detector(threshold, statistic, weights, hold)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    return detector, window
 
 
 def _law_keys(
@@ -307,10 +393,28 @@ def _case(
     label = spec.get("label", "")
     if not isinstance(label, str):
         raise ConfigError(f"{here}: 'label' must be a string, got {label!r}")
+    explicit = None
+    if "collision_times" in spec:
+        explicit = _numbers(here, "collision_times", spec["collision_times"], strict=False)
+        if any(b <= a for a, b in zip(explicit, explicit[1:], strict=False)):
+            raise ConfigError(f"{here}: 'collision_times' must increase, got {list(explicit)}")
     return DisturbanceCase(
         name=name,
         terms=tuple(terms),
         mass_scale=_number(here, "mass_scale", spec.get("mass_scale", 1.0), 0.0, strict=True),
         payload_mass=_number(here, "payload_mass", spec.get("payload_mass", 0.0), 0.0),
         label=label,
+        collision_times=explicit,
+        collisions=explicit if explicit is not None else _term_onsets(terms),
     )
+
+
+def _term_onsets(terms: list[dict[str, Any]]) -> tuple[float, ...]:
+    """Onsets of a case's `collision` terms and of its `wrench` terms' schedules (sorted)."""
+    onsets: set[float] = set()
+    for term in terms:
+        if term["kind"] == "collision":
+            onsets.update(float(t) for t in term["times"])
+        elif term["kind"] == "wrench":
+            onsets.update(schedule_onsets(term["times"], term["wrenches"]))
+    return tuple(sorted(onsets))

@@ -12,6 +12,12 @@ With Δq = q_d − q, e = τ̂_d − τ_d, and W the samples after the settling 
 | `estimate_std`      | √(mean over joints of the variance over W of τ̂_d): on a case with no disturbance and sensor noise, the **noise amplification** |
 | `estimation_delay`  | on a case with a `step` term (at its `time`): the mean over the joints that step of the time from the first sample at or after the step until τ̂_d has covered 90 % of the jump of τ_d (NaN if never, or no step) |
 | `control_effort`    | √(mean over samples and joints of τ²)                              |
+| `detection_delay`   | with a detector (`[compare] detection_threshold`): the mean over the case's detected collisions of the time from the onset to the first detection in its window (NaN if none was detected, or no detector) |
+| `false_alarms_per_minute` | detections in no collision's window, per minute of the time outside the windows (after `settle`) |
+| `missed_detections` | the case's collisions (after `settle`) with no detection in their window |
+
+The detection metrics are those of `ndob.analysis.collision` (Haddadin, De Luca and
+Albu-Schäffer, IEEE T-RO 2017: detection delay, false positives, false negatives).
 
 Units mix across joints of different kinds (rad and m, N·m and N); a comparison is between
 methods on the same robot, where that is the same for all.
@@ -33,7 +39,11 @@ METRICS = (
     "estimate_std",
     "estimation_delay",
     "control_effort",
+    "detection_delay",
+    "false_alarms_per_minute",
+    "missed_detections",
 )
+DETECTION_METRICS = ("detection_delay", "false_alarms_per_minute", "missed_detections")
 
 
 def estimation_delay(
@@ -56,9 +66,18 @@ def estimation_delay(
     return float(np.mean(times))
 
 
-def run_metrics(result: Any, settle: float, step_time: float | None = None) -> dict[str, float]:
+def run_metrics(
+    result: Any,
+    settle: float,
+    step_time: float | None = None,
+    detector: Any = None,
+    collisions: tuple[float, ...] = (),
+    detection_window: float = 0.2,
+) -> dict[str, float]:
     """Every metric of the module docs for one result (`step_time`: when τ_d steps, if it
-    does, for the estimation delay)."""
+    does, for the estimation delay; `detector` (an `ndob.analysis.collision.Detector`),
+    the onsets of the `collisions` and the scoring `detection_window`, s, for the detection
+    metrics: NaN without a detector)."""
     t = result.t
     window = t >= min(settle, float(t[-1]))
     err = result.position_error
@@ -73,7 +92,20 @@ def run_metrics(result: Any, settle: float, step_time: float | None = None) -> d
         "estimate_std": float(np.sqrt(np.mean(result.tau_hat[window].var(axis=0)))),
         "estimation_delay": estimation_delay(t, result.tau_d, result.tau_hat, step_time),
         "control_effort": float(np.sqrt(np.mean(result.tau * result.tau))),
+        **detection(result, settle, detector, collisions, detection_window),
     }
+
+
+def detection(
+    result: Any, settle: float, detector: Any, collisions: tuple[float, ...], window: float
+) -> dict[str, float]:
+    """The detection metrics of the module docs (NaN without a detector)."""
+    if detector is None:
+        return dict.fromkeys(DETECTION_METRICS, math.nan)
+    from ndob.analysis.collision import detection_metrics
+
+    start = min(settle, float(result.t[-1]))
+    return detection_metrics(result, detector, collisions, window, start=start)
 
 
 def failed_metrics() -> dict[str, float]:

@@ -11,6 +11,9 @@
   swept, one curve per observer (both axes logarithmic).
 - `compare.md`: the design, the headline table (the largest noise level on each case, mean
   ± CI) and, per metric, which method wins it on each case.
+- with a collision detector (`[compare] detection_threshold`), a "Collision detection"
+  section: per method, case and noise level, the case's collisions, the mean detection
+  delay, false alarms per minute and missed detections per run (`collision_detection`).
 - `timing.json` / the report's last table: loop time per control step with each observer
   (best of 5 runs of the noise case), and the difference to no observer: the observer's
   own cost (its estimate, update and the model evaluations only it needs).
@@ -42,6 +45,9 @@ UNITS = {
     "estimate_std": "N·m|N",
     "estimation_delay": "s",
     "control_effort": "N·m|N",
+    "detection_delay": "s",
+    "false_alarms_per_minute": "1/min",
+    "missed_detections": "count",
 }
 
 
@@ -159,6 +165,44 @@ def overview(summary: pd.DataFrame, design: CompareDesign) -> str:
         track = part[(part["noise"] == loud) & (part["observer"] == observer)]["tracking_rms_mean"]
         cells.append(_fmt(float(track.mean()), 0))
         lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def collision_detection(summary: pd.DataFrame, design: CompareDesign, duration: float) -> str:
+    """The Markdown section of the detection metrics (empty without a detector): the rule,
+    then per method, case and noise level the case's collisions (onsets in [settle,
+    duration]), the mean detection delay (ms, ± 95 % CI over seeds), false alarms per
+    minute and missed detections per run."""
+    d = design.detector
+    if d is None:
+        return ""
+    if d.statistic == "norm":
+        weights = "" if d.weights is None else f", weights w = {d.weights}"
+        rule = f"‖τ̂_d‖_W > θ = {d.threshold}{weights}"
+    else:
+        rule = f"|τ̂_d,j| > θ_j = {d.threshold} on some joint j"
+    lines = [
+        "## Collision detection",
+        "",
+        f"Detection: {rule}; hold-off {d.hold_off:g} s; a detection counts for a collision "
+        f"within {design.detection_window:g} s of its onset (`ndob.analysis.collision`; "
+        "Haddadin, De Luca and Albu-Schäffer, IEEE T-RO 2017). Delay: mean over the detected "
+        "collisions (– if none was); false alarms: detections outside every collision's "
+        f"window, per minute of the time outside them; all after t = {design.settle:g} s.",
+        "",
+        "| method | case | noise | collisions | delay (ms) | false alarms / min | missed / run |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for _, row in summary.iterrows():
+        case = design.case(row["disturbance"])
+        count = sum(1 for c in case.collisions if design.settle <= c <= duration)
+        delay = row["detection_delay_mean"] * 1e3, row["detection_delay_ci95"] * 1e3
+        lines.append(
+            f"| `{row['method']}` | {case.name} | {row['noise']:g} | {count} | {_fmt(*delay)} "
+            f"| {_fmt(row['false_alarms_per_minute_mean'], row['false_alarms_per_minute_ci95'])}"
+            f" | {_fmt(row['missed_detections_mean'], row['missed_detections_ci95'])} |"
+        )
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -351,6 +395,9 @@ def write_report(
         *winners(summary, design),
         "",
     ]
+    detection = collision_detection(summary, design, float(scenario["simulation"]["duration"]))
+    if detection:
+        lines += [detection]
     if not trade.empty:
         lines += [
             "## Bandwidth–noise trade-off",
@@ -386,5 +433,6 @@ def write_report(
         "tradeoff": trade,
         "headline": head,
         "overview": overview(summary, design),
+        "detection": detection,
         "figures": figures,
     }

@@ -5,7 +5,9 @@ Built on the sweep machinery (`ndob.sweep`): the same output layout and store
 fingerprint, a lock), the same executors (a local process pool or Dask), so an interrupted
 comparison resumes where it stopped and a changed design is refused. A row is one (sample,
 method): the sample's columns (case, noise level, seed, bandwidth, trade-off flag), the
-metrics of `ndob.compare.metrics`, `diverged`, `error` and `path`.
+metrics of `ndob.compare.metrics`, `diverged`, `error` and `path`. A store written before
+a metric was added (its part files lack that column) is resumed with the column filled
+with NaN in those parts (`upgrade_parts`).
 
 Every run is `ndob.simulate` on the compiled path when it can (one structure per method:
 cases are padded with neutral terms, see `ndob.compare.design`); the structures are
@@ -163,8 +165,16 @@ def evaluate(
         result = run_built(sc, case)
     except NdobError as exc:
         return {**row, **failed_metrics(), "diverged": False, "error": str(exc), "path": None}
-    steps = [term["time"] for term in design.case(sample.case).terms if term["kind"] == "step"]
-    metrics = run_metrics(result, design.settle, steps[0] if steps else None)
+    case_spec = design.case(sample.case)
+    steps = [term["time"] for term in case_spec.terms if term["kind"] == "step"]
+    metrics = run_metrics(
+        result,
+        design.settle,
+        steps[0] if steps else None,
+        design.detector,
+        case_spec.collisions,
+        design.detection_window,
+    )
     path = str(result.metadata.get("path", "python"))
     return {**row, **metrics, "diverged": result.diverged, "error": result.error, "path": path}
 
@@ -219,6 +229,49 @@ def _compile(scenario: dict[str, Any], design: CompareDesign) -> None:
     compile_ahead(loops)
 
 
+def upgrade_parts(store: Any) -> int:
+    """Rewrite the store's part files that lack columns of its schema (metrics added since
+    they were written) with those columns null (NaN); returns how many were rewritten."""
+    import pyarrow.parquet as pq
+
+    from ndob.sweep.store import atomic_write_table
+
+    count = 0
+    for part in store.parts():
+        try:
+            names = set(pq.read_schema(part).names)
+        except (pa.ArrowInvalid, OSError):
+            continue  # the store sets unreadable parts aside when it reads them
+        missing = [f for f in store.schema if f.name not in names]
+        if not missing:
+            continue
+        table = pq.read_table(part)
+        for f in missing:
+            table = table.append_column(f, pa.nulls(len(table), f.type))
+        atomic_write_table(part, table.select(store.schema.names).cast(store.schema))
+        count += 1
+    return count
+
+
+def _check_detection(scenario: dict[str, Any], design: CompareDesign) -> None:
+    """Per-joint detection thresholds must have one entry or one per joint of the robot."""
+    from ndob.errors import ConfigError
+
+    theta = design.detector.threshold if design.detector is not None else None
+    if not isinstance(theta, tuple):
+        return
+    try:
+        _, case = build_run(scenario, design, design.samples()[0], design.methods[0])
+    except NdobError:
+        return  # the rows report why the method cannot be built
+    n = case.plant.model.n_joints
+    if len(theta) != n:
+        raise ConfigError(
+            f"{scenario.get('source', '<scenario>')} [compare]: 'detection_threshold' has "
+            f"{len(theta)} entries but the robot has {n} joints; give {n} numbers or one"
+        )
+
+
 def run_compare(
     scenario_or_path: dict[str, Any] | str | Path,
     out_dir: str | Path,
@@ -237,6 +290,7 @@ def run_compare(
 
     scenario = as_scenario(scenario_or_path)
     design = parse_design(scenario)
+    _check_detection(scenario, design)
     samples = design.samples()
     store = SweepStore(out_dir, table_schema())
     runner = make_executor(executor, workers, scheduler, dask_local)
@@ -249,6 +303,8 @@ def run_compare(
             "columns": store.schema.names,
         }
         meta = store.open(fingerprint(scenario, design), header)
+        if upgrade_parts(store):
+            meta["columns"] = store.schema.names
         meta.update(samples=len(samples))
         done = store.done_samples(design.method_names)
         todo = [s.index for s in samples if s.index not in done]

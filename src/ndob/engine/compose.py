@@ -21,7 +21,9 @@ The role functions, with the slots they call:
 | `law_model_dynamics(F, I, W, q, dq, M, b)`      | law model `mass_and_bias` (mismatch τ_d) |
 | `plant_mass_and_bias`, `plant_solve`            | plant model                              |
 | `disturbance(F, I, W, t, q, dq, z, out, w)`     | each term, in order (wrenches via the plant's `add_frame_wrench`) |
-| `disturbance_derivative(F, I, W, t, q, dq, z, dz)` | each stateful term                    |
+| `disturbance_derivative(F, I, W, t, q, dq, z, dz)` | each stateful term without a `step`   |
+| `disturbance_step(F, I, W, t, h, q, dq, z)`     | each term with a `step` kernel           |
+| `disturbance_hold(F, I, W, t, q, dq, z, M, net, out, accel)` | each term with a `hold` kernel |
 | `reference(F, I, W, t, out)`                    | the reference                            |
 | `law_torque`, `obs_initial`, `obs_estimate`, `obs_update` | the law, the observer          |
 | `sense(...)`, `command(...)`                    | each sensor, command stage, in order     |
@@ -63,6 +65,8 @@ ROLE_FUNCTIONS = (
     "plant_forward_dynamics",
     "disturbance",
     "disturbance_derivative",
+    "disturbance_step",
+    "disturbance_hold",
     "reference",
     "law_torque",
     "obs_initial",
@@ -117,6 +121,15 @@ def _model_block(lines: list[str], index: int, needs: frozenset[str], s: str, m:
         lines.append(f"    {_alias(index, 'coriolis_matrix')}({v}, {s}[Q], {s}[DQ], {m}[CORIOLIS])")
 
 
+def _has(kind: tuple[Any, ...], field: str) -> bool:
+    """Whether a disturbance term's slot kind names a kernel for `field` of its kernels."""
+    from ndob.contracts import DisturbanceKernels
+
+    names = kind[2]
+    index = DisturbanceKernels._fields.index(field)
+    return len(names) > index and names[index] is not None
+
+
 def prelude(structure: Structure) -> str:
     """The role functions of `structure` (see module docs), as source."""
     roles = [kind[0] for kind in structure.kinds]
@@ -125,6 +138,8 @@ def prelude(structure: Structure) -> str:
     sensors = [k for k, r in enumerate(roles) if r == "sensor"]
     commands = [k for k, r in enumerate(roles) if r == "command"]
     stateful = {k for k, kind in enumerate(structure.kinds) if kind[3]}
+    stepped = {k for k in terms if _has(structure.kinds[k], "step")}
+    holding = [k for k in terms if _has(structure.kinds[k], "hold")]
     out: list[str] = [
         f"N = {structure.n}",
         f"NZ = {structure.nz}",
@@ -134,6 +149,8 @@ def prelude(structure: Structure) -> str:
         f"LOCAL_SPEC = {LOCAL_SPEC}",
         f"SHARED_MODEL = {structure.shared_model}",
         f"STATEFUL_PLANT = {bool(stateful & set(terms))}",
+        f"STEPPED_PLANT = {bool(stepped)}",
+        f"STICKY_PLANT = {bool(holding)}",
         "",
     ]
 
@@ -184,9 +201,20 @@ def prelude(structure: Structure) -> str:
     body = [
         f"    {_alias(k, 'derivative')}({_views(k)}, t, q, dq, {_state(k, 'z')}, {_state(k, 'dz')})"
         for k in terms
-        if k in stateful
+        if k in stateful and k not in stepped
     ]
     function("disturbance_derivative(P, I, t, q, dq, z, dz)", body)
+    body = [
+        f"    {_alias(k, 'step')}({_views(k)}, t, h, q, dq, {_state(k, 'z')})"
+        for k in terms
+        if k in stepped
+    ]
+    function("disturbance_step(P, I, t, h, q, dq, z)", body)
+    body = [
+        f"    {_alias(k, 'hold')}({_views(k)}, t, q, dq, {_state(k, 'z')}, M, net, out, accel)"
+        for k in holding
+    ]
+    function("disturbance_hold(P, I, t, q, dq, z, M, net, out, accel)", body)
     r = index["reference"]
     function("reference(P, t, out)", [f"    {_alias(r, 'evaluate')}({_views(r)}, t, out)"])
     law = index["law"]

@@ -18,7 +18,10 @@ At every control instant t_k = k T (k = 0..N):
 4. the observer updates with τ; the plant x = (q, q̇, z) is integrated over [t_k, t_k + T]
    with τ held, by classical RK4 with ⌈span / h − 10⁻⁹⌉ equal steps on each piece between
    breakpoints, stage times clamped to b − 10⁻¹² max(1, |b|) (the left limit of the terms
-   that switch at b);
+   that switch at b). The states of terms with a `step` kernel are held through the
+   stages and advanced by `step` for h/2 before and after each RK4 step (Strang
+   splitting); terms with a `hold` kernel add their constraint forces at every stage
+   (`plant_hold`) and are part of the recorded τ_d;
 5. the run stops when |q| or |q̇| exceeds the bound or turns non-finite, or the observer's
    state does.
 
@@ -57,6 +60,7 @@ from ndob.engine.layout import (
     V_DQ_PREV,
     V_HAT,
     V_T1,
+    V_T2,
     V_TAU,
     V_TAUD,
 )
@@ -87,9 +91,37 @@ def plant_rhs(F, I, P, V, t, x, out, M, wbuf, known):  # type: ignore[no-untyped
         out[j] = dq[j]
         out[n + j] = tau[j] + dist[j]
     acc = out[n : 2 * n]
-    plant_forward_dynamics(P, q, dq, acc, acc, V[V_BIAS])
+    if STICKY_PLANT:
+        plant_hold(P, I, V, t, q, dq, z, acc, dist, M)
+    else:
+        plant_forward_dynamics(P, q, dq, acc, acc, V[V_BIAS])
     if STATEFUL_PLANT:
-        disturbance_derivative(P, I, t, q, dq, z, out[2 * n : 2 * n + nz])
+        dz = out[2 * n : 2 * n + nz]
+        if STEPPED_PLANT:
+            for j in range(nz):
+                dz[j] = 0.0  # states advanced by `step`: held through the stages
+        disturbance_derivative(P, I, t, q, dq, z, dz)
+
+
+@inline_kernel
+def plant_hold(P, I, V, t, q, dq, z, force, dist, M):  # type: ignore[no-untyped-def]
+    """force (τ + τ_d) ← q̈ with the `hold` terms' constraint forces, which are added to
+    dist (τ_d); a joint they hold gets exactly the q̈ they impose. Rows V_T1 and V_T2: the
+    net force, the imposed accelerations (NaN: none)."""
+    n = N
+    bias, net, accel = V[V_BIAS], V[V_T1], V[V_T2]
+    plant_mass_and_bias(P, q, dq, M, bias)
+    for j in range(n):
+        net[j] = force[j] - bias[j]
+        accel[j] = np.nan
+    disturbance_hold(P, I, t, q, dq, z, M, net, dist, accel)
+    tau = V[V_TAU]
+    for j in range(n):
+        force[j] = tau[j] + dist[j] - bias[j]
+    plant_solve(P, M, force)
+    for j in range(n):
+        if not math.isnan(accel[j]):
+            force[j] = accel[j]
 
 
 @kernel
@@ -136,6 +168,13 @@ def control_instant(F, I, P, B, k, R, X, XO, XS, REF):  # type: ignore[no-untype
     nz = I[H_NZ]
     if I[H_EXACT] == 1:
         disturbance(P, I, t, X[0:n], X[n : 2 * n], X[2 * n : 2 * n + nz], V[V_TAUD], wbuf)
+        if STICKY_PLANT:  # τ_d with the constraint forces at x_k under τ
+            for j in range(n):
+                XDOT[n + j] = V[V_TAU, j] + V[V_TAUD, j]
+            plant_hold(
+                P, I, V, t, X[0:n], X[n : 2 * n], X[2 * n : 2 * n + nz], XDOT[n : 2 * n],
+                V[V_TAUD], M,
+            )  # fmt: skip
     else:
         # What the controller's model cannot see: τ_d,eff = M̂ q̈ + Ĉq̇ + Ĝ − τ.
         plant_rhs(F, I, P, V, t, X, XDOT, M, wbuf, False)
@@ -151,15 +190,16 @@ def control_instant(F, I, P, B, k, R, X, XO, XS, REF):  # type: ignore[no-untype
 def advance_plant(F, I, P, V, k, X, S, M, wbuf):  # type: ignore[no-untyped-def]
     """Step 4's plant: x = (q, q̇, z) over [t_k, t_k + T] with τ (row V_TAU) held."""
     K, TMP = S
-    m = NX
+    n, m = N, NX
     fset = I[H_FSET]
     period = F[fset + S_PERIOD]
     t = k * period
     t_end = t + period
     nb, fb = I[H_NBREAK], I[H_FBREAK]
     # With the controller's model exact, control_instant left τ_d(t, x_k) in row V_TAUD:
-    # the first stage of the first step is at that same point when it is not clamped.
-    known = I[H_EXACT] == 1
+    # the first stage of the first step is at that same point when it is not clamped (not
+    # so when `step` moves z first, nor with constraint forces, which the stage recomputes).
+    known = I[H_EXACT] == 1 and not STEPPED_PLANT and not STICKY_PLANT
     lo = _bisect(F, fb, nb, t + 1e-12, True)
     hi = _bisect(F, fb, nb, t_end - 1e-12, False)
     for piece in range(lo, hi + 1):
@@ -176,9 +216,11 @@ def advance_plant(F, I, P, V, k, X, S, M, wbuf):  # type: ignore[no-untyped-def]
             # Classical RK4: stages at ti, ti + h/2, ti + h/2, ti + h (clamped to `left`),
             # each from x + c h k_{stage−1}.
             ts = min(ti, left)
+            half = 0.5 * h
+            if STEPPED_PLANT:  # Strang: z over h/2 at (q, q̇) frozen, RK4, z over h/2
+                disturbance_step(P, I, ts, half, X[0:n], X[n : 2 * n], X[2 * n : m])
             reuse = known and piece == lo and i == 0 and ts == t
             plant_rhs(F, I, P, V, ts, X, K[0], M, wbuf, reuse)
-            half = 0.5 * h
             for j in range(m):
                 TMP[j] = X[j] + half * K[0, j]
             plant_rhs(F, I, P, V, min(ti + 0.5 * h, left), TMP, K[1], M, wbuf, False)
@@ -190,6 +232,8 @@ def advance_plant(F, I, P, V, k, X, S, M, wbuf):  # type: ignore[no-untyped-def]
             plant_rhs(F, I, P, V, min(ti + h, left), TMP, K[3], M, wbuf, False)
             for j in range(m):
                 X[j] = X[j] + (h / 6.0) * (K[0, j] + 2.0 * (K[1, j] + K[2, j]) + K[3, j])
+            if STEPPED_PLANT:
+                disturbance_step(P, I, min(ti + h, left), half, X[0:n], X[n : 2 * n], X[2 * n : m])
 
 
 @inline_kernel

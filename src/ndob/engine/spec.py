@@ -179,6 +179,26 @@ def _check(obj: Any, base: type, what: str) -> None:
         )
 
 
+def _check_plant_hooks(term: Any, plant: Any) -> None:
+    """Refuse a term whose `step` or `hold` kernel the plant would not run (ndob.contracts)."""
+    kernels = term.kernels
+    python_driven = hasattr(plant, "advance")  # MuJoCo: Python steps the physics
+    name = type(term).__name__
+    if getattr(kernels, "step", None) is not None and (
+        python_driven or getattr(plant, "integrator", "rk4") != "rk4"
+    ):
+        raise ConfigError(
+            f"{name} advances its state once per RK4 plant step (its `step` kernel), which "
+            "only ndob's RigidBodyPlant with integrator='rk4' runs"
+        )
+    if getattr(kernels, "hold", None) is not None and python_driven:
+        raise ConfigError(
+            f"{name}'s sticking forces (its `hold` kernel) are resolved by ndob's "
+            "RigidBodyPlant only; a MuJoCo plant holds joints at rest with its own "
+            "frictionloss (friction='mujoco')"
+        )
+
+
 class _Memo:
     """`pack_loop`'s reuse of earlier results for the same objects (kept alive in the memo,
     so an id is never reused while its entry exists)."""
@@ -258,6 +278,7 @@ def pack_loop(
     terms = terms_of(plant.disturbance)
     for term in terms:
         _check(term, Disturbance, "disturbance term")
+        _check_plant_hooks(term, plant)
     obs_model = observer.observer_model
     if obs_model is not None:
         obs_model = as_model(obs_model, "observer's model")

@@ -192,7 +192,8 @@ def build_case(scenario: dict[str, Any], name: str) -> Case:
     with _context(where):
         controller = DisturbanceCompensated(law, observer)
     limit = sim["torque_limit"]
-    _length(f"{source} [simulation]", "torque_limit", limit, n)
+    _length(_limit_origin(scenario), "torque_limit", limit, n)
+    sensing, actuation = build_stages(scenario, plant_model, registry)
     for key in ("position_std", "velocity_std"):
         _length(f"{source} [noise]", key, noise[key], n)
     with _context(f"{source} [simulation]"):
@@ -204,9 +205,43 @@ def build_case(scenario: dict[str, Any], name: str) -> Case:
             ),
             torque_limit=None if limit == [] else _tuple(limit),
             state_bound=sim["state_bound"],
+            sensing=sensing,
+            actuation=actuation,
         )
         check_run_size(settings, n, plant.step if isinstance(plant, RigidBodyPlant) else None)
     return Case(name, plant, controller, reference, settings, sim["mode"], sim["path"])
+
+
+def build_stages(
+    scenario: dict[str, Any], model: Any, registry: Any = None
+) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+    """The enabled stages of [sensing] and [actuation] for the plant's `model`."""
+    from ndob.sensing.presets import build_stages as build
+
+    source = scenario["source"]
+    out = []
+    for side in ("sensing", "actuation"):
+        section = scenario.get(side, {})
+        tables = {
+            kind: {k: v for k, v in keys.items() if k != "enabled"}
+            for kind, keys in section.items()
+            if kind != "preset" and keys.get("enabled", True)
+        }
+        out.append(build(side, tables, model, registry or _registry(scenario), source))
+    return out[0], out[1]
+
+
+def _limit_origin(scenario: dict[str, Any]) -> str:
+    """Where [simulation] torque_limit came from: the file, or an [actuation] preset."""
+    from ndob.sensing.presets import PRESETS
+
+    source = scenario["source"]
+    name = scenario.get("actuation", {}).get("preset", "")
+    chosen = PRESETS.get(name)
+    limit = scenario["simulation"]["torque_limit"]
+    if chosen is not None and chosen.torque_limit and list(chosen.torque_limit) == limit:
+        return f"{source} [actuation] preset {name!r}"
+    return f"{source} [simulation]"
 
 
 def _tuple(value: Any) -> Any:

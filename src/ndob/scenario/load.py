@@ -17,7 +17,7 @@ from typing import Any
 from ndob.errors import ConfigError
 from ndob.io.files import check_name
 from ndob.scenario import schema
-from ndob.scenario.fields import Field
+from ndob.scenario.fields import Field, text
 from ndob.simulation.settings import plant_steps_per_period
 
 SECTIONS = (
@@ -31,6 +31,8 @@ SECTIONS = (
     "cases",
     "sweep",
     "compare",
+    "sensing",
+    "actuation",
 )
 
 
@@ -85,6 +87,7 @@ def validate(
     out: dict[str, Any] = {"source": source}
     for section in ("scenario", "simulation", "noise", "plant"):
         out[section] = fill(f"{source} [{section}]", raw.get(section, {}), schema.allowed(section))
+    _stage_sections(raw, out, source, registry)
     where = f"{source} [controller]"
     ctrl = raw.get("controller", {})
     if not isinstance(ctrl, dict):
@@ -130,6 +133,57 @@ def validate(
     if registry is not default() and registry != with_plugins():
         out["registry"] = registry
     return out
+
+
+def _stage_sections(raw: dict[str, Any], out: dict[str, Any], source: str, registry: Any) -> None:
+    """[sensing] and [actuation]: a `preset` and one table per stage kind
+    (`ndob.sensing.presets`), each checked against its kind's keys plus `enabled`. The
+    result, per side, is in the same form, complete: {"preset": name, kind: {"enabled":
+    bool, ...every key}} (so that it validates again to itself). A preset's control period
+    (and, on the actuation side, its torque limits) fill [simulation] where the file does
+    not set them."""
+    from ndob.sensing.presets import SIDES, merge, preset
+
+    given_sim = raw.get("simulation", {}) if isinstance(raw.get("simulation"), dict) else {}
+    periods: dict[float, str] = {}
+    for side, role in SIDES.items():
+        where = f"{source} [{side}]"
+        table = raw.get(side, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where} must be a table, got {table!r:.80}")
+        name = fill(where, {"preset": table.get("preset", "")}, {"preset": text("")})["preset"]
+        chosen = preset(name, where) if name else None
+        given = {k: v for k, v in table.items() if k != "preset"}
+        for kind, keys in given.items():
+            registry.get_kind(role, kind, where)
+            if not isinstance(keys, dict):
+                raise ConfigError(
+                    f"{where}: '{kind}' must be a table ([{side}.{kind}]), got {keys!r:.80}"
+                )
+        on = merge(chosen.tables(side) if chosen else {}, given, where)
+        off = {k: v for k, v in given.items() if k not in on}  # enabled = false
+        section: dict[str, Any] = {"preset": name}
+        for kind in (*on, *off):
+            keys = on.get(kind) or {k: v for k, v in off[kind].items() if k != "enabled"}
+            if kind in off and chosen is not None:
+                keys = {**chosen.tables(side).get(kind, {}), **keys}
+            spec = dict(registry.get_kind(role, kind).fields)
+            section[kind] = {
+                "enabled": kind in on,
+                **fill(f"{source} [{side}.{kind}]", keys, spec),
+            }
+        out[side] = section
+        if chosen is not None:
+            periods.setdefault(chosen.control_period, f"[{side}] preset {chosen.name!r}")
+            if side == "actuation" and chosen.torque_limit and "torque_limit" not in given_sim:
+                out["simulation"]["torque_limit"] = list(chosen.torque_limit)
+    if periods and "control_period" not in given_sim:
+        if len(periods) > 1:
+            raise ConfigError(
+                f"{source}: {' and '.join(periods.values())} have different control periods "
+                f"({', '.join(f'{p:g} s' for p in periods)}); set [simulation] control_period"
+            )
+        out["simulation"]["control_period"] = next(iter(periods))
 
 
 def _cross_checks(sc: dict[str, Any], source: str) -> None:

@@ -15,6 +15,12 @@ Sections:
   law's keys, e.g. kp and kv, may be overridden per case); NAME is a plain identifier (it
   names the case's time-series files).
 
+- `[sensing]`, `[actuation]` optional: `preset = "franka_panda"` (`ndob.sensing.presets`)
+  and one table per stage kind, `[sensing.encoder]`, `[sensing.velocity]`,
+  `[actuation.low_pass]`, ... (roles "sensor" and "command"; each also takes
+  `enabled = false` to drop a preset's stage); chained in the order of
+  `ndob.sensing.stages_of` (docs/sensing.md).
+
 The kinds and their keys come from the registry (`ndob.registry`); `ndob kinds` lists them.
 - `[sweep]` optional, read by `ndob.sweep`.
 """

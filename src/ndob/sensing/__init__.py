@@ -1,4 +1,4 @@
-"""Sensing and actuation stages between the plant and the controller.
+"""Sensing and actuation stages between the plant and the controller (docs/sensing.md).
 
 Sensor stages transform what the controller measures, in chain order; command stages
 transform the torque it commands. `SimulationSettings.noise` and `.torque_limit` are the
@@ -8,13 +8,27 @@ two stages every run can have:
   drawn from its own generator `numpy.random.default_rng(seed)` (ξ_k, ζ_k per instant);
 - `TorqueLimit(limit)`: symmetric saturation of the commanded torque, per joint.
 
-Kernels in `ndob.sensing.kernels`.
+`SimulationSettings.sensing` and `.actuation` add the stages of a real robot (all off by
+default; `ndob.sensing.sensors`, `ndob.sensing.actuators`, presets in
+`ndob.sensing.presets`). `stages_of` chains every stage by its `chain_rank`, whatever order
+they were given in:
+
+| rank | sensing (q, q̇ of the plant → the controller) | actuation (the law's τ → the plant) |
+|------|-----------------------------------------------|-------------------------------------|
+| 10   | `EncoderQuantisation`                         | `CommandLowPass`                    |
+| 20   | `VelocityEstimator`                           | `TorqueRateLimit`                   |
+| 30   | `GaussianNoise` (`settings.noise`)            | `TorqueLimit` (`settings.torque_limit`) |
+| 35   | a stage of another class (no `chain_rank`)    | a stage of another class            |
+| 40   | `SensorDelay`                                 | `CommandDelay`                      |
+| 50   | `SensorLoss`                                  | `CommandLoss`                       |
+
+Stages of equal rank keep their given order. Kernels in `ndob.sensing.kernels`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -32,6 +46,7 @@ class GaussianNoise(SensorStage):
     seed: int = 0
 
     kernels = SensorKernels(_k.gaussian_noise)
+    chain_rank: ClassVar[int] = 30
 
     def pack(self, n: int) -> Packed:
         sq = per_joint(self.position_std, n, "position_std")
@@ -46,18 +61,60 @@ class TorqueLimit(CommandStage):
     limit: Any
 
     kernels = CommandKernels(_k.torque_limit)
+    chain_rank: ClassVar[int] = 30
 
     def pack(self, n: int) -> Packed:
         return Packed(per_joint(self.limit, n, "torque_limit"))
 
 
+#: The rank of a stage whose class has no `chain_rank` (module docs).
+OTHER_RANK = 35
+
+
+def _ranked(stages: list[Any]) -> tuple[Any, ...]:
+    return tuple(sorted(stages, key=lambda s: getattr(type(s), "chain_rank", OTHER_RANK)))
+
+
 def stages_of(settings: Any, n: int) -> tuple[tuple[SensorStage, ...], tuple[CommandStage, ...]]:
-    """The sensor and command stages of `SimulationSettings` (noise, then saturation)."""
+    """The sensor and command stages of `SimulationSettings`, chained by rank (module docs).
+
+    Without `settings.sensing` and `.actuation` these are the noise and the saturation
+    alone, as they always were."""
     noise = settings.noise
-    sensors: tuple[SensorStage, ...] = ()
+    sensors: list[SensorStage] = []
     if noise.enabled or noise.keep_stage:
-        sensors = (GaussianNoise(noise.position_std, noise.velocity_std, noise.seed),)
-    commands: tuple[CommandStage, ...] = ()
+        sensors.append(GaussianNoise(noise.position_std, noise.velocity_std, noise.seed))
+    sensors += getattr(settings, "sensing", ())
+    commands: list[CommandStage] = []
     if settings.torque_limit is not None:
-        commands = (TorqueLimit(settings.torque_limit),)
-    return sensors, commands
+        commands.append(TorqueLimit(settings.torque_limit))
+    commands += getattr(settings, "actuation", ())
+    return _ranked(sensors), _ranked(commands)
+
+
+from ndob.sensing.actuators import (  # noqa: E402  (they import this package's kernels)
+    CommandDelay,
+    CommandLoss,
+    CommandLowPass,
+    TorqueRateLimit,
+)
+from ndob.sensing.sensors import (  # noqa: E402
+    EncoderQuantisation,
+    SensorDelay,
+    SensorLoss,
+    VelocityEstimator,
+)
+
+__all__ = [
+    "CommandDelay",
+    "CommandLoss",
+    "CommandLowPass",
+    "EncoderQuantisation",
+    "GaussianNoise",
+    "SensorDelay",
+    "SensorLoss",
+    "TorqueLimit",
+    "TorqueRateLimit",
+    "VelocityEstimator",
+    "stages_of",
+]

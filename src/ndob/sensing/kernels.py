@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ndob.engine.jit import kernel
 
 
@@ -23,3 +25,218 @@ def torque_limit(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-de
             tau[j] = -lim
         elif tau[j] > lim:
             tau[j] = lim
+
+
+# --- shared pieces ---------------------------------------------------------------------------
+
+
+@kernel
+def low_pass_pole(cutoff, dt):  # type: ignore[no-untyped-def]
+    """a = exp(−2π f_c T): the pole of the exact discretisation of ẏ = 2π f_c (u − y)."""
+    return math.exp(-2.0 * math.pi * cutoff * dt)
+
+
+@kernel
+def first_order(a, previous, value):  # type: ignore[no-untyped-def]
+    """y_k = a y_{k−1} + (1 − a) u_k: a first-order low-pass (an EMA) with pole a."""
+    return a * previous + (1.0 - a) * value
+
+
+# --- sensing ---------------------------------------------------------------------------------
+
+
+@kernel
+def encoder_quantise(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
+    """q ← ⌊q / r + ½⌋ r per joint (r = f[j] in rad or m; r = 0 leaves the joint exact)."""
+    for j in range(q.shape[0]):
+        r = f[j]
+        if r > 0.0:
+            q[j] = math.floor(q[j] / r + 0.5) * r
+
+
+@kernel
+def backward_difference(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+    """q̇ ← (q_k − q_{k−1}) / T; x = q_{k−1} (n). At k = 0, q_{−1} = q_0 (q̇ = 0)."""
+    for j in range(q.shape[0]):
+        if k == 0:
+            x[j] = q[j]
+        dq[j] = (q[j] - x[j]) / dt
+        x[j] = q[j]
+
+
+@kernel
+def low_pass_velocity(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+    """q̇ ← y_k = a y_{k−1} + (1 − a)(q_k − q_{k−1}) / T, a = e^{−2π f_c T}; f[0] = f_c;
+    x = (q_{k−1} (n), y_{k−1} (n)); at k = 0, q_{−1} = q_0 and y_{−1} = 0."""
+    n = q.shape[0]
+    a = low_pass_pole(f[0], dt)
+    for j in range(n):
+        if k == 0:
+            x[j] = q[j]
+            x[n + j] = 0.0
+        u = (q[j] - x[j]) / dt
+        x[n + j] = first_order(a, x[n + j], u)
+        x[j] = q[j]
+        dq[j] = x[n + j]
+
+
+@kernel
+def savitzky_golay(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+    """q̇ ← (1/T) Σ_m w_m q_{k−m}, m = 0..N−1 (N = i[1], w = f[3 : 3 + N], newest first):
+    the slope at the newest sample of the least-squares polynomial through the last N.
+    x = the last N positions (N n, slot k mod N); before N samples exist, q_{−m} = q_0."""
+    n = q.shape[0]
+    size = i[1]
+    if k == 0:
+        for s in range(size):
+            for j in range(n):
+                x[s * n + j] = q[j]
+    slot = k % size
+    for j in range(n):
+        x[slot * n + j] = q[j]
+    for j in range(n):
+        acc = 0.0
+        for m in range(size):
+            back = k - m
+            if back < 0:
+                back = 0
+            acc += f[3 + m] * x[(back % size) * n + j]
+        dq[j] = acc / dt
+
+
+@kernel
+def alpha_beta(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+    """α-β tracker: p = x̂ + T v̂, r = q − p, x̂ ← p + α r, v̂ ← v̂ + (β / T) r; q̇ ← v̂.
+    f[1] = α, f[2] = β; x = (x̂ (n), v̂ (n)); at k = 0, x̂ = q_0 and v̂ = 0."""
+    n = q.shape[0]
+    alpha, beta = f[1], f[2]
+    for j in range(n):
+        if k == 0:
+            x[j] = q[j]
+            x[n + j] = 0.0
+        p = x[j] + dt * x[n + j]
+        r = q[j] - p
+        x[j] = p + alpha * r
+        x[n + j] = x[n + j] + (beta / dt) * r
+        dq[j] = x[n + j]
+
+
+@kernel
+def velocity_estimate(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
+    """q̇ ← an estimate from the positions: i[0] = 0 backward difference, 1 low-pass,
+    2 Savitzky–Golay, 3 α-β (the kernels above)."""
+    method = i[0]
+    if method == 0:
+        backward_difference(f, i, ws, k, t, dt, x, q, dq)
+    elif method == 1:
+        low_pass_velocity(f, i, ws, k, t, dt, x, q, dq)
+    elif method == 2:
+        savitzky_golay(f, i, ws, k, t, dt, x, q, dq)
+    else:
+        alpha_beta(f, i, ws, k, t, dt, x, q, dq)
+
+
+@kernel
+def delay_slot(k, delay):  # type: ignore[no-untyped-def]
+    """The ring slot (of delay + 1) that holds sample k − delay (sample 0 before it exists)."""
+    if k < delay:
+        return 0
+    return (k - delay) % (delay + 1)
+
+
+@kernel
+def sensor_delay(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
+    """(q, q̇)_k ← (q, q̇)_{k−d}, d = i[0]; before k = d, the first sample. x: d + 1 slots of
+    (q, q̇) (2n each), slot k mod (d + 1)."""
+    n = q.shape[0]
+    d = i[0]
+    w = (k % (d + 1)) * 2 * n
+    for j in range(n):
+        x[w + j] = q[j]
+        x[w + n + j] = dq[j]
+    r = delay_slot(k, d) * 2 * n
+    for j in range(n):
+        q[j] = x[r + j]
+        dq[j] = x[r + n + j]
+
+
+@kernel
+def packet_lost(f, k, rnd):  # type: ignore[no-untyped-def]
+    """Whether the packet of instant k is lost: ξ_k < Φ⁻¹(p) (f[0]), never at k = 0."""
+    return k > 0 and rnd[0] < f[0]
+
+
+@kernel
+def sensor_loss(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
+    """A lost sample (`packet_lost`) holds the previous measurement: x = (q, q̇) last given."""
+    n = q.shape[0]
+    if packet_lost(f, k, rnd):
+        for j in range(n):
+            q[j] = x[j]
+            dq[j] = x[n + j]
+    else:
+        for j in range(n):
+            x[j] = q[j]
+            x[n + j] = dq[j]
+
+
+# --- actuation -------------------------------------------------------------------------------
+
+
+@kernel
+def command_low_pass(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-def]
+    """τ ← y_k = a y_{k−1} + (1 − a) τ_k; a = e^{−2π f_c T} (i[0] = 0, exact pole) or
+    1 − 2π f_c T / (1 + 2π f_c T) (i[0] = 1, backward Euler: libfranka's `lowpassFilter`);
+    f[0] = f_c; x = y_{k−1} (n); y_{−1} = τ_0 (the filter starts at rest at the first command)."""
+    if i[0] == 0:
+        a = low_pass_pole(f[0], dt)
+    else:
+        w = 2.0 * math.pi * f[0] * dt
+        a = 1.0 - w / (1.0 + w)
+    for j in range(tau.shape[0]):
+        if k == 0:
+            x[j] = tau[j]
+        else:
+            x[j] = first_order(a, x[j], tau[j])
+        tau[j] = x[j]
+
+
+@kernel
+def torque_rate_limit(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-def]
+    """τ_k ← τ_{k−1} + clip(τ_k − τ_{k−1}, −R T, R T) per joint (R = f[j], N·m/s); x = τ_{k−1}
+    (n), τ_{−1} = τ_0 (libfranka's `limitRate` against the last command)."""
+    for j in range(tau.shape[0]):
+        if k == 0:
+            x[j] = tau[j]
+        step = f[j] * dt
+        change = tau[j] - x[j]
+        if change > step:
+            change = step
+        elif change < -step:
+            change = -step
+        x[j] = x[j] + change
+        tau[j] = x[j]
+
+
+@kernel
+def command_delay(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-def]
+    """τ_k ← τ_{k−d}, d = i[0]; before k = d, the first command. x: d + 1 slots of n."""
+    n = tau.shape[0]
+    d = i[0]
+    w = (k % (d + 1)) * n
+    for j in range(n):
+        x[w + j] = tau[j]
+    r = delay_slot(k, d) * n
+    for j in range(n):
+        tau[j] = x[r + j]
+
+
+@kernel
+def command_loss(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-def]
+    """A lost command (`packet_lost`) holds the previous command: x = τ last given (n)."""
+    if packet_lost(f, k, rnd):
+        for j in range(tau.shape[0]):
+            tau[j] = x[j]
+    else:
+        for j in range(tau.shape[0]):
+            x[j] = tau[j]

@@ -45,6 +45,11 @@ def simulate_continuous(
         raise ConfigError(
             "the continuous-time mode has no sensor noise or saturation; turn them off"
         )
+    if settings.sensing or settings.actuation:
+        raise ConfigError(
+            "the continuous-time mode has no sensing or actuation stages (they act on samples); "
+            "remove them or use the sampled-data mode"
+        )
     if not isinstance(plant, RigidBodyPlant):
         raise ConfigError("the continuous-time mode needs ndob's RigidBodyPlant")
     exact_disturbance = same_model(plant.model, controller.model)

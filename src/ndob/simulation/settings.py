@@ -1,4 +1,5 @@
-"""Settings of the sampled-data loop: rates, sensor noise, saturation, divergence bound.
+"""Settings of the sampled-data loop: rates, sensor noise, saturation, the sensing and
+actuation stages of a real robot (`ndob.sensing`), divergence bound.
 
 Both dataclasses validate their arguments when they are built (finite, sign, type), naming
 the argument. `check_run_size` refuses runs that could not finish or fit in memory before
@@ -10,10 +11,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ndob._validate import require_positive
+from ndob.contracts import CommandStage, SensorStage
 from ndob.errors import ConfigError
 
 #: A plant step this much finer than the control period is a typo, not a study.
@@ -98,6 +101,20 @@ def _limit(value: object) -> float | tuple[float, ...] | None:
     return float(arr) if arr.ndim == 0 else tuple(float(x) for x in arr)
 
 
+def _stages(value: object, name: str, base: type) -> tuple[Any, ...]:
+    """A tuple (or list) of stages of class `base`, as a tuple."""
+    if not isinstance(value, tuple | list):
+        raise ConfigError(
+            f"{name} must be a tuple of {base.__name__} stages (ndob.sensing), got {value!r:.80}"
+        )
+    for k, stage in enumerate(value):
+        if not isinstance(stage, base):
+            raise ConfigError(
+                f"{name}[{k}] must be a {base.__name__} (ndob.sensing), got {stage!r:.80}"
+            )
+    return tuple(value)
+
+
 def plant_steps_per_period(control_period: float, plant_step: float) -> int:
     """Whole plant steps per control period, or a `ConfigError` naming the two keys."""
     require_positive(control_period, "control_period")
@@ -126,6 +143,12 @@ class SimulationSettings:
     - `noise`: sensor noise on what the controller measures.
     - `torque_limit`: optional symmetric saturation of the commanded torque (per joint, > 0).
     - `state_bound`: a run whose |q| or |q̇| exceeds it, or turns non-finite, has diverged.
+    - `sensing`: sensor stages (`ndob.contracts.SensorStage`: encoder quantisation, velocity
+      estimation, delay, packet loss, ...) besides the noise;
+    - `actuation`: command stages (`ndob.contracts.CommandStage`: low-pass, rate limit,
+      delay, packet loss, ...) besides the saturation. Both are chained in the documented
+      order of `ndob.sensing.stages_of`, whatever order they are given in; empty (the
+      default), the loop is exactly what it was without them.
     """
 
     duration: float = 20.0
@@ -133,6 +156,8 @@ class SimulationSettings:
     noise: SensorNoise = SensorNoise()
     torque_limit: float | tuple[float, ...] | None = None
     state_bound: float = 1e4
+    sensing: tuple[Any, ...] = ()
+    actuation: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         require_positive(self.duration, "duration")
@@ -143,6 +168,8 @@ class SimulationSettings:
         if self.control_period > self.duration:
             raise ConfigError("control_period must not exceed duration")
         object.__setattr__(self, "torque_limit", _limit(self.torque_limit))
+        object.__setattr__(self, "sensing", _stages(self.sensing, "sensing", SensorStage))
+        object.__setattr__(self, "actuation", _stages(self.actuation, "actuation", CommandStage))
         steps = self.duration / self.control_period
         if not math.isfinite(steps) or steps > MAX_RECORD_BYTES:
             raise ConfigError(

@@ -1,0 +1,286 @@
+"""Sensor stages of a real robot: encoder quantisation, velocity estimation, delay, loss.
+
+Each class transforms the measured (q, q̇) of one control instant in place; `stages_of`
+(`ndob.sensing`) chains them in the order quantisation → velocity estimation → noise →
+delay → loss (docs/sensing.md). Before the first sample every signal is taken to have
+held its first value, so no stage invents a start-up transient. Kernels in
+`ndob.sensing.kernels`; scenario kinds (role "sensor") beside each class.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from statistics import NormalDist
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ndob._validate import real
+from ndob.contracts import Packed, SensorKernels, SensorStage
+from ndob.disturbances.base import per_joint
+from ndob.errors import ConfigError
+from ndob.registry import Kind
+from ndob.scenario import fields as F
+from ndob.sensing import kernels as _k
+
+#: Φ⁻¹(p) is clipped to ±LOSS_BOUND: Φ(−40) ≈ 4e-350, below any double a draw can take.
+LOSS_BOUND = 40.0
+#: Velocity estimators by scenario name, with the kernel's method code.
+METHODS = {"backward_difference": 0, "low_pass": 1, "savitzky_golay": 2, "alpha_beta": 3}
+MAX_WINDOW = 1000
+MAX_DELAY = 100_000
+
+
+def per_joint_values(value: Any, name: str, positive: bool = False) -> float | tuple[float, ...]:
+    """A finite number ≥ 0 (> 0 with `positive`), or a flat list of them, for each joint."""
+    if isinstance(value, bool | str) or value is None:
+        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}") from None
+    if arr.ndim > 1 or arr.size == 0:
+        raise ConfigError(f"{name} must be a number or a flat list of numbers, got {value!r}")
+    bad = np.any(arr <= 0) if positive else np.any(arr < 0)
+    if not np.all(np.isfinite(arr)) or bad:
+        raise ConfigError(f"{name} must be finite and {'>' if positive else '≥'} 0, got {value!r}")
+    return float(arr) if arr.ndim == 0 else tuple(float(x) for x in arr)
+
+
+def whole(value: Any, name: str, low: int = 0, high: int | None = None) -> int:
+    """A whole number in [low, high], or a `ConfigError` naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ConfigError(f"{name} must be a whole number, got {value!r}")
+    if value < low or (high is not None and value > high):
+        upper = f" and ≤ {high}" if high is not None else ""
+        raise ConfigError(f"{name} must be ≥ {low}{upper}, got {value!r}")
+    return int(value)
+
+
+def probability(value: Any, name: str) -> float:
+    p = real(value, name)
+    if not 0.0 <= p <= 1.0:
+        raise ConfigError(f"{name} must be a probability in [0, 1], got {value!r}")
+    return p
+
+
+def loss_threshold(p: float) -> float:
+    """Φ⁻¹(p), clipped to ±LOSS_BOUND: a standard normal draw below it has probability p."""
+    if p <= 0.0:
+        return -LOSS_BOUND
+    if p >= 1.0:
+        return LOSS_BOUND
+    return min(LOSS_BOUND, max(-LOSS_BOUND, NormalDist().inv_cdf(p)))
+
+
+def seed_of(value: Any, name: str = "seed") -> int:
+    return whole(value, name, 0, 2**63 - 1)
+
+
+@dataclass(frozen=True)
+class EncoderQuantisation(SensorStage):
+    """Encoder quantisation of the measured position: q ← ⌊q / r + ½⌋ r, per joint.
+
+    `resolution` r in rad (revolute joints) or m (prismatic), one number or one per joint;
+    r = 0 leaves a joint exact. `from_counts(model, counts_per_revolution, linear_resolution)`
+    sets r = 2π / counts for the revolute joints and `linear_resolution` for the prismatic
+    ones. The velocity is left as measured (a velocity estimator after this stage
+    differentiates the quantised position). Rounds half up.
+    """
+
+    resolution: Any = 0.0
+
+    kernels = SensorKernels(_k.encoder_quantise)
+    chain_rank: ClassVar[int] = 10
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "resolution", per_joint_values(self.resolution, "resolution"))
+
+    @classmethod
+    def from_counts(
+        cls, model: Any, counts_per_revolution: Any = 2**18, linear_resolution: Any = 1e-6
+    ) -> EncoderQuantisation:
+        """r = 2π / counts on revolute joints (counts 0: exact), `linear_resolution` m on
+        prismatic ones; scalars apply to every joint."""
+        n = model.n_joints
+        counts = per_joint(per_joint_values(counts_per_revolution, "counts_per_revolution"), n,
+                           "counts_per_revolution")  # fmt: skip
+        linear = per_joint(per_joint_values(linear_resolution, "linear_resolution"), n,
+                           "linear_resolution")  # fmt: skip
+        res = []
+        for j, kind in enumerate(model.joint_kinds):
+            if getattr(kind, "value", kind) == "prismatic":
+                res.append(float(linear[j]))
+            else:
+                res.append(0.0 if counts[j] == 0 else 2.0 * math.pi / float(counts[j]))
+        return cls(tuple(res))
+
+    def pack(self, n: int) -> Packed:
+        return Packed(per_joint(self.resolution, n, "resolution"))
+
+
+@dataclass(frozen=True)
+class VelocityEstimator(SensorStage):
+    """The measured q̇ replaced by an estimate from the (quantised) positions, T the period:
+
+    - "backward_difference": q̇_k = (q_k − q_{k−1}) / T;
+    - "low_pass": y_k = a y_{k−1} + (1 − a)(q_k − q_{k−1}) / T with a = e^{−2π f_c T}, the
+      pole of the exact discretisation of a first-order low-pass of cut-off f_c (`cutoff`,
+      Hz), in the EMA form (the current difference enters at once, no sample of delay);
+    - "savitzky_golay": the slope at the newest sample of the least-squares polynomial of
+      degree `order` through the last `window` samples (causal Savitzky–Golay; Savitzky &
+      Golay, Anal. Chem. 36, 1964): q̇_k = (1/T) Σ_m w_m q_{k−m}, w computed in `pack()`;
+      exact for polynomials of degree ≤ `order`;
+    - "alpha_beta": the α-β tracker (Kalata, IEEE Trans. AES 20, 1984): p = x̂ + T v̂,
+      r = q − p, x̂ ← p + α r, v̂ ← v̂ + (β/T) r, q̇ = v̂; stable for 0 < α < 2,
+      0 < β < 4 − 2α.
+
+    Before the first sample the position is taken to have rested at q_0 (so every method
+    gives q̇_0 = 0).
+    """
+
+    method: str = "backward_difference"
+    cutoff: float = 100.0
+    window: int = 5
+    order: int = 2
+    alpha: float = 0.5
+    beta: float = 0.1
+
+    kernels = SensorKernels(_k.velocity_estimate)
+    chain_rank: ClassVar[int] = 20
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ConfigError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
+        c = real(self.cutoff, "cutoff")
+        if c <= 0:
+            raise ConfigError(f"cutoff must be a positive frequency in Hz, got {self.cutoff!r}")
+        object.__setattr__(self, "cutoff", c)
+        order = whole(self.order, "order", 1, 10)
+        window = whole(self.window, "window", 2, MAX_WINDOW)
+        if window < order + 1:
+            raise ConfigError(
+                f"window ({window}) must be at least order + 1 ({order + 1}) samples for a "
+                "least-squares fit of that order"
+            )
+        object.__setattr__(self, "order", order)
+        object.__setattr__(self, "window", window)
+        a, b = real(self.alpha, "alpha"), real(self.beta, "beta")
+        if not (0 < a < 2 and 0 < b < 4 - 2 * a):
+            raise ConfigError(
+                f"alpha = {a:g}, beta = {b:g} is outside the α-β tracker's stability region "
+                "0 < alpha < 2, 0 < beta < 4 − 2 alpha"
+            )
+        object.__setattr__(self, "alpha", a)
+        object.__setattr__(self, "beta", b)
+
+    def weights(self) -> np.ndarray:
+        """w_m, m = 0..window−1 (newest first): slope per sample of the least-squares fit."""
+        m = np.arange(self.window, dtype=float)
+        vander = np.vander(-m, self.order + 1, increasing=True)
+        return np.ascontiguousarray(np.linalg.pinv(vander)[1])
+
+    def pack(self, n: int) -> Packed:
+        code = METHODS[self.method]
+        head = [self.cutoff, self.alpha, self.beta]
+        if code == 2:
+            return Packed(
+                np.concatenate((head, self.weights())),
+                np.array([code, self.window]),
+                state=self.window * n,
+            )
+        return Packed(np.array(head), np.array([code, 1]), state=(1 if code == 0 else 2) * n)
+
+
+@dataclass(frozen=True)
+class SensorDelay(SensorStage):
+    """(q, q̇) measured at t_k is the sample of t_{k−d}: `samples` = d ≥ 0 control periods
+    (a ring buffer of d + 1 samples); before k = d, the first sample is held."""
+
+    samples: int = 1
+
+    kernels = SensorKernels(_k.sensor_delay)
+    chain_rank: ClassVar[int] = 40
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "samples", whole(self.samples, "samples", 0, MAX_DELAY))
+
+    def pack(self, n: int) -> Packed:
+        return Packed(ints=np.array([self.samples]), state=(self.samples + 1) * 2 * n)
+
+
+@dataclass(frozen=True)
+class SensorLoss(SensorStage):
+    """Each sample (q, q̇ of every joint: one packet) is lost with `probability` p; a lost
+    sample holds the previous measurement. Draw ξ_k ~ N(0, 1) from `seed`, lost when
+    ξ_k < Φ⁻¹(p); the first sample always arrives."""
+
+    probability: float = 0.0
+    seed: int = 1
+
+    kernels = SensorKernels(_k.sensor_loss)
+    chain_rank: ClassVar[int] = 50
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "probability", probability(self.probability, "probability"))
+        object.__setattr__(self, "seed", seed_of(self.seed))
+
+    def pack(self, n: int) -> Packed:
+        return Packed(np.array([loss_threshold(self.probability)]), state=2 * n, randoms=1)
+
+
+ENCODER = Kind(
+    role="sensor",
+    name="encoder",
+    cls=EncoderQuantisation,
+    fields={
+        "counts_per_revolution": F.vector(float(2**18), low=0.0),
+        "linear_resolution": F.vector(1e-6, low=0.0),
+    },
+    build=lambda spec, ctx: EncoderQuantisation.from_counts(
+        ctx.model, spec["counts_per_revolution"], spec["linear_resolution"]
+    ),
+    example=lambda model: EncoderQuantisation.from_counts(model, 2**12, 1e-4),
+    summary="encoder quantisation: counts per revolution (revolute), resolution in m (prismatic)",
+)
+VELOCITY = Kind(
+    role="sensor",
+    name="velocity",
+    cls=VelocityEstimator,
+    fields={
+        "method": F.choice("backward_difference", *METHODS),
+        "cutoff": F.positive(100.0),
+        "window": F.integer(5, low=2, high=MAX_WINDOW),
+        "order": F.integer(2, low=1, high=10),
+        "alpha": F.positive(0.5),
+        "beta": F.positive(0.1),
+    },
+    build=lambda spec, ctx: VelocityEstimator(
+        spec["method"], spec["cutoff"], spec["window"], spec["order"], spec["alpha"], spec["beta"]
+    ),
+    example=lambda model: VelocityEstimator("savitzky_golay", window=5, order=2),
+    summary="q̇ estimated from q: backward_difference, low_pass (cutoff Hz), savitzky_golay "
+    "(window, order), alpha_beta",
+)
+SENSOR_DELAY = Kind(
+    role="sensor",
+    name="delay",
+    cls=SensorDelay,
+    fields={"samples": F.integer(1, low=0, high=MAX_DELAY)},
+    build=lambda spec, ctx: SensorDelay(spec["samples"]),
+    example=lambda model: SensorDelay(2),
+    summary="measurement delay of a whole number of control periods",
+)
+SENSOR_LOSS = Kind(
+    role="sensor",
+    name="loss",
+    cls=SensorLoss,
+    fields={
+        "probability": F.Field(0.0, "real", low=0.0, high=1.0),
+        "seed": F.integer(1, low=0, high=2**63 - 1),
+    },
+    build=lambda spec, ctx: SensorLoss(spec["probability"], spec["seed"]),
+    example=lambda model: SensorLoss(0.3, 5),
+    summary="measurement packets lost with a probability (the last one is held)",
+)
