@@ -1,13 +1,13 @@
 """Cost of the sensing and actuation stages: a Monte Carlo with every stage on against the
 same Monte Carlo with every stage off, in the same run.
 
-    python benchmarks/bench_stages.py [--samples 32] [--duration 2] [--repeat 3]
+    python benchmarks/bench_stages.py [--samples 32] [--duration 2] [--repeat 7]
 
 For the SCARA (scenarios/paper_scara.toml, case `dob`) and the Panda
 (scenarios/panda_payload.toml, case `dob`), `ndob.simulate_batch` over `--samples` loops
 that differ in their random seeds, all cores, objects built and packed before timing,
 each structure compiled (or loaded) before timing; wall-clock seconds per simulated
-robot-second (samples × duration), best of `--repeat`.
+robot-second (samples × duration), best of `--repeat`, the two batches timed alternately.
 
 "every stage on": an encoder (2¹⁸ counts, 1 µm), a Savitzky–Golay velocity estimate
 (window 5, order 2), Gaussian noise, a 1-sample sensing delay, 1 % sensor packet loss, a
@@ -70,21 +70,29 @@ def loops(name: str, samples: int, duration: float, on: bool, limit: float) -> l
     return out
 
 
-def best_of(repeat: int, items: list[Any]) -> float:
-    times = []
+def timed(items: list[Any]) -> float:
+    start = time.perf_counter()
+    batch = simulate_batch(items)
+    elapsed = time.perf_counter() - start
+    assert not any(batch.errors), batch.errors
+    return elapsed
+
+
+def best_of(repeat: int, off: list[Any], on: list[Any]) -> tuple[float, float]:
+    """Best wall-clock time of each, the two batches timed alternately (so that a busy
+    machine slows both alike)."""
+    t_off, t_on = [], []
     for _ in range(repeat):
-        start = time.perf_counter()
-        batch = simulate_batch(items)
-        times.append(time.perf_counter() - start)
-        assert not any(batch.errors), batch.errors
-    return min(times)
+        t_off.append(timed(off))
+        t_on.append(timed(on))
+    return min(t_off), min(t_on)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=32)
     parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run")
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
     robot_seconds = args.samples * args.duration
     rows = []
@@ -93,8 +101,7 @@ def main() -> None:
         on = loops(name, args.samples, args.duration, True, limit)
         simulate_batch(off[:1])  # compile or load each structure before timing
         simulate_batch(on[:1])
-        t_off = best_of(args.repeat, off) / robot_seconds
-        t_on = best_of(args.repeat, on) / robot_seconds
+        t_off, t_on = (t / robot_seconds for t in best_of(args.repeat, off, on))
         rows.append((label, t_off, t_on, t_on / t_off))
     print(
         f"Monte Carlo, {args.samples} samples × {args.duration:g} s, simulate_batch, "

@@ -195,7 +195,7 @@ def _check_plant_hooks(term: Any, plant: Any) -> None:
         raise ConfigError(
             f"{name}'s sticking forces (its `hold` kernel) are resolved by ndob's "
             "RigidBodyPlant only; a MuJoCo plant holds joints at rest with its own "
-            "frictionloss (friction='mujoco')"
+            "frictionloss (a StribeckFriction, stick_window = 0, with friction='mujoco')"
         )
 
 

@@ -66,7 +66,7 @@ class CommandLowPass(CommandStage):
 
     def pack(self, n: int) -> Packed:
         return Packed(
-            np.array([self.cutoff]), np.array([DISCRETISATIONS[self.discretization]]), state=n
+            np.array([self.cutoff]), np.array([DISCRETISATIONS[self.discretization]]), state=n + 1
         )
 
 
@@ -102,7 +102,7 @@ class CommandDelay(CommandStage):
         object.__setattr__(self, "samples", whole(self.samples, "samples", 0, MAX_DELAY))
 
     def pack(self, n: int) -> Packed:
-        return Packed(ints=np.array([self.samples]), state=(self.samples + 1) * n)
+        return Packed(ints=np.array([self.samples]), state=(self.samples + 1) * n + 1)
 
 
 @dataclass(frozen=True)

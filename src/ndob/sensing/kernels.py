@@ -67,9 +67,11 @@ def backward_difference(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untype
 @kernel
 def low_pass_velocity(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
     """q̇ ← y_k = a y_{k−1} + (1 − a)(q_k − q_{k−1}) / T, a = e^{−2π f_c T}; f[0] = f_c;
-    x = (q_{k−1} (n), y_{k−1} (n)); at k = 0, q_{−1} = q_0 and y_{−1} = 0."""
+    x = (q_{k−1} (n), y_{k−1} (n), a); at k = 0, q_{−1} = q_0 and y_{−1} = 0."""
     n = q.shape[0]
-    a = low_pass_pole(f[0], dt)
+    if k == 0:
+        x[2 * n] = low_pass_pole(f[0], dt)
+    a = x[2 * n]
     for j in range(n):
         if k == 0:
             x[j] = q[j]
@@ -84,23 +86,20 @@ def low_pass_velocity(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-
 def savitzky_golay(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
     """q̇ ← (1/T) Σ_m w_m q_{k−m}, m = 0..N−1 (N = i[1], w = f[3 : 3 + N], newest first):
     the slope at the newest sample of the least-squares polynomial through the last N.
-    x = the last N positions (N n, slot k mod N); before N samples exist, q_{−m} = q_0."""
+    x = the last N positions, newest first (N n, shifted by one each instant); before N
+    samples exist, q_{−m} = q_0."""
     n = q.shape[0]
     size = i[1]
-    if k == 0:
-        for s in range(size):
-            for j in range(n):
-                x[s * n + j] = q[j]
-    slot = k % size
     for j in range(n):
-        x[slot * n + j] = q[j]
-    for j in range(n):
+        if k == 0:
+            for m in range(size):
+                x[m * n + j] = q[j]
+        for m in range(size - 1, 0, -1):
+            x[m * n + j] = x[(m - 1) * n + j]
+        x[j] = q[j]
         acc = 0.0
         for m in range(size):
-            back = k - m
-            if back < 0:
-                back = 0
-            acc += f[3 + m] * x[(back % size) * n + j]
+            acc += f[3 + m] * x[m * n + j]
         dq[j] = acc / dt
 
 
@@ -137,24 +136,35 @@ def velocity_estimate(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-unt
 
 
 @kernel
-def delay_slot(k, delay):  # type: ignore[no-untyped-def]
-    """The ring slot (of delay + 1) that holds sample k − delay (sample 0 before it exists)."""
-    if k < delay:
-        return 0
-    return (k - delay) % (delay + 1)
+def delay_slots(k, delay, x, at):  # type: ignore[no-untyped-def]
+    """(write, read) slots of a ring of delay + 1 samples at instant k: sample k goes to
+    slot k mod (delay + 1), kept as a float in x[at]; the read slot holds sample k − delay
+    (slot 0, the first sample, before it exists)."""
+    w = 0
+    if k > 0:
+        w = int(x[at]) + 1
+        if w > delay:
+            w = 0
+    x[at] = w
+    r = 0
+    if k >= delay:
+        r = w + 1
+        if r > delay:
+            r = 0
+    return w, r
 
 
 @kernel
 def sensor_delay(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
     """(q, q̇)_k ← (q, q̇)_{k−d}, d = i[0]; before k = d, the first sample. x: d + 1 slots of
-    (q, q̇) (2n each), slot k mod (d + 1)."""
+    (q, q̇) (2n each), then the slot last written."""
     n = q.shape[0]
     d = i[0]
-    w = (k % (d + 1)) * 2 * n
+    w, r = delay_slots(k, d, x, (d + 1) * 2 * n)
+    w, r = w * 2 * n, r * 2 * n
     for j in range(n):
         x[w + j] = q[j]
         x[w + n + j] = dq[j]
-    r = delay_slot(k, d) * 2 * n
     for j in range(n):
         q[j] = x[r + j]
         dq[j] = x[r + n + j]
@@ -187,13 +197,16 @@ def sensor_loss(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-d
 def command_low_pass(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-def]
     """τ ← y_k = a y_{k−1} + (1 − a) τ_k; a = e^{−2π f_c T} (i[0] = 0, exact pole) or
     1 − 2π f_c T / (1 + 2π f_c T) (i[0] = 1, backward Euler: libfranka's `lowpassFilter`);
-    f[0] = f_c; x = y_{k−1} (n); y_{−1} = τ_0 (the filter starts at rest at the first command)."""
-    if i[0] == 0:
-        a = low_pass_pole(f[0], dt)
-    else:
-        w = 2.0 * math.pi * f[0] * dt
-        a = 1.0 - w / (1.0 + w)
-    for j in range(tau.shape[0]):
+    f[0] = f_c; x = (y_{k−1} (n), a); y_{−1} = τ_0 (starts at rest at the first command)."""
+    n = tau.shape[0]
+    if k == 0:
+        if i[0] == 0:
+            x[n] = low_pass_pole(f[0], dt)
+        else:
+            w = 2.0 * math.pi * f[0] * dt
+            x[n] = 1.0 - w / (1.0 + w)
+    a = x[n]
+    for j in range(n):
         if k == 0:
             x[j] = tau[j]
         else:
@@ -220,13 +233,14 @@ def torque_rate_limit(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyp
 
 @kernel
 def command_delay(f, i, ws, k, t, dt, x, rnd, tau):  # type: ignore[no-untyped-def]
-    """τ_k ← τ_{k−d}, d = i[0]; before k = d, the first command. x: d + 1 slots of n."""
+    """τ_k ← τ_{k−d}, d = i[0]; before k = d, the first command. x: d + 1 slots of n, then
+    the slot last written."""
     n = tau.shape[0]
     d = i[0]
-    w = (k % (d + 1)) * n
+    w, r = delay_slots(k, d, x, (d + 1) * n)
+    w, r = w * n, r * n
     for j in range(n):
         x[w + j] = tau[j]
-    r = delay_slot(k, d) * n
     for j in range(n):
         tau[j] = x[r + j]
 

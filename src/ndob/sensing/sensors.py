@@ -190,7 +190,8 @@ class VelocityEstimator(SensorStage):
                 np.array([code, self.window]),
                 state=self.window * n,
             )
-        return Packed(np.array(head), np.array([code, 1]), state=(1 if code == 0 else 2) * n)
+        state = {0: n, 1: 2 * n + 1, 3: 2 * n}[code]
+        return Packed(np.array(head), np.array([code, 1]), state=state)
 
 
 @dataclass(frozen=True)
@@ -207,7 +208,7 @@ class SensorDelay(SensorStage):
         object.__setattr__(self, "samples", whole(self.samples, "samples", 0, MAX_DELAY))
 
     def pack(self, n: int) -> Packed:
-        return Packed(ints=np.array([self.samples]), state=(self.samples + 1) * 2 * n)
+        return Packed(ints=np.array([self.samples]), state=(self.samples + 1) * 2 * n + 1)
 
 
 @dataclass(frozen=True)
