@@ -1,7 +1,7 @@
 """Cost of the sensing and actuation stages: a Monte Carlo with every stage on against the
 same Monte Carlo with every stage off, in the same run.
 
-    python benchmarks/bench_stages.py [--samples 32] [--duration 2] [--repeat 7]
+    python benchmarks/bench_stages.py [--samples 32] [--duration 10] [--repeat 7]
 
 For the SCARA (scenarios/paper_scara.toml, case `dob`) and the Panda
 (scenarios/panda_payload.toml, case `dob`), `ndob.simulate_batch` over `--samples` loops
@@ -13,6 +13,12 @@ robot-second (samples × duration), best of `--repeat`, the two batches timed al
 (window 5, order 2), Gaussian noise, a 1-sample sensing delay, 1 % sensor packet loss, a
 100 Hz command low-pass, a 1000 N·m/s rate limit, a torque limit, a 1-sample command delay
 and 1 % command loss. "all off": none of them (the loop of every run before this change).
+
+Rows: the paper's SCARA study (square wave: between its steps the joints of the noise-free
+loop rest at exactly q̇ = 0, where the friction's exp and tanh return at once, so part of
+the "on" cost there is the plant's friction evaluated at the small velocities that
+quantisation and estimation leave, not the stages), the SCARA following a sinusoid (every
+joint always moving: the stages' own cost), and the Panda of panda_payload.toml.
 """
 
 from __future__ import annotations
@@ -37,12 +43,22 @@ from ndob.sensing import (
 from ndob.simulation import simulate_batch
 from ndob.simulation.settings import SensorNoise
 
-ROBOTS = (("SCARA", "paper_scara", 200.0), ("Panda", "panda_payload", 300.0))
+#: A reference every SCARA joint follows all the time (none rests at exactly q̇ = 0).
+SINE = {"kind": "sinusoid", "amplitude": [0.5, 0.5, 0.05, 0.5], "frequency": 0.5}
+ROBOTS = (
+    ("SCARA, paper square wave", "paper_scara", None, 200.0),
+    ("SCARA, sinusoid", "paper_scara", SINE, 200.0),
+    ("Panda, sinusoid", "panda_payload", None, 300.0),
+)
 
 
-def loops(name: str, samples: int, duration: float, on: bool, limit: float) -> list[Any]:
+def loops(
+    name: str, reference: Any, samples: int, duration: float, on: bool, limit: float
+) -> list[Any]:
     sc = load_scenario(bundled_scenario(name))
     sc["simulation"]["duration"] = duration
+    if reference is not None:
+        sc["reference"] = {"phase": 0.0, "offset": 0.0, **reference}
     case = build_case(sc, "dob")
     model = case.plant.model
     out = []
@@ -91,14 +107,14 @@ def best_of(repeat: int, off: list[Any], on: list[Any]) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=32)
-    parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run")
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
     robot_seconds = args.samples * args.duration
     rows = []
-    for label, name, limit in ROBOTS:
-        off = loops(name, args.samples, args.duration, False, limit)
-        on = loops(name, args.samples, args.duration, True, limit)
+    for label, name, reference, limit in ROBOTS:
+        off = loops(name, reference, args.samples, args.duration, False, limit)
+        on = loops(name, reference, args.samples, args.duration, True, limit)
         simulate_batch(off[:1])  # compile or load each structure before timing
         simulate_batch(on[:1])
         t_off, t_on = (t / robot_seconds for t in best_of(args.repeat, off, on))
