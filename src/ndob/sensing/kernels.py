@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ndob.engine.jit import kernel
 
 
@@ -47,11 +49,13 @@ def first_order(a, previous, value):  # type: ignore[no-untyped-def]
 
 @kernel
 def encoder_quantise(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
-    """q ← ⌊q / r + ½⌋ r per joint (r = f[j] in rad or m; r = 0 leaves the joint exact)."""
+    """q ← ⌊q / r + ½⌋ r per joint (r = f[j] in rad or m; r = 0 leaves the joint exact).
+    The floor stays a float (`np.floor`): a non-finite q stays non-finite, for the loop's
+    divergence check."""
     for j in range(q.shape[0]):
         r = f[j]
         if r > 0.0:
-            q[j] = math.floor(q[j] / r + 0.5) * r
+            q[j] = np.floor(q[j] / r + 0.5) * r
 
 
 @kernel
