@@ -317,3 +317,13 @@ def test_bundled_comparisons_load_and_build_every_method() -> None:
                 n = case.plant.model.n_joints
                 np.testing.assert_allclose(floats[:n], 1.5 * math.sqrt(bound))
                 np.testing.assert_allclose(floats[n : 2 * n], 1.1 * bound)
+
+
+def test_compare_cli_refuses_conflicting_executors(compared, capsys) -> None:  # type: ignore[no-untyped-def]
+    from ndob.cli import main
+
+    path, _out, _table = compared
+    assert main(["compare", str(path), "--scheduler", "tcp://x:1", "--dask-local", "1"]) == 2
+    assert "give either --scheduler or --dask-local, not both" in capsys.readouterr().err
+    assert main(["compare", str(path), "--workers", "2", "--dask-local", "1"]) == 2
+    assert "--workers is for the local executor" in capsys.readouterr().err

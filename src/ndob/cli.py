@@ -151,6 +151,23 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return run_from_cli(args)
 
 
+def _executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """Where a sweep or a comparison runs (`ndob.sweep.cli.executor_options` checks them)."""
+    parser.add_argument(
+        "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
+    )
+    parser.add_argument(
+        "--dask-local",
+        type=int,
+        default=None,
+        metavar="N",
+        help="start a local Dask cluster with N workers",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: all cores)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="ndob",
@@ -206,19 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--out", default=None, help="output directory (default: out/<scenario name>_sweep)"
     )
-    sweep.add_argument(
-        "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
-    )
-    sweep.add_argument(
-        "--dask-local",
-        type=int,
-        default=None,
-        metavar="N",
-        help="start a local Dask cluster with N workers",
-    )
-    sweep.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: all cores)"
-    )
+    _executor_arguments(sweep)
     sweep.add_argument(
         "--samples", type=int, default=None, help="override the number of Monte Carlo samples"
     )
@@ -232,15 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument(
         "--out", default=None, help="output directory (default: out/<scenario name>_compare)"
     )
-    compare.add_argument(
-        "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
-    )
-    compare.add_argument(
-        "--dask-local", type=int, default=None, metavar="N", help="a local Dask cluster of N"
-    )
-    compare.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: all cores)"
-    )
+    _executor_arguments(compare)
     compare.add_argument("--no-timing", action="store_true", help="skip the compute-time table")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.set_defaults(func=_cmd_compare)

@@ -7,32 +7,19 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ndob.errors import ConfigError
-
 
 def run_from_cli(args: argparse.Namespace) -> int:
     from ndob.compare.design import parse_design
     from ndob.compare.report import observer_timing, write_report
     from ndob.compare.run import run_compare
     from ndob.scenario import load_scenario
+    from ndob.sweep.cli import executor_options
 
-    if args.scheduler is not None and args.dask_local is not None:
-        raise ConfigError("give either --scheduler or --dask-local, not both")
-    dask = args.scheduler is not None or args.dask_local is not None
-    if dask and args.workers is not None:
-        raise ConfigError("--workers is for the local executor; size Dask with --dask-local")
+    options = executor_options(args)
     scenario = load_scenario(args.scenario)
     design = parse_design(scenario)
     out = Path(args.out or Path("out") / f"{scenario['scenario']['name']}_compare")
-    table = run_compare(
-        scenario,
-        out,
-        executor="dask" if dask else "local",
-        workers=args.workers,
-        scheduler=args.scheduler,
-        dask_local=args.dask_local,
-        quiet=args.quiet,
-    )
+    table = run_compare(scenario, out, **options, quiet=args.quiet)
     timing = None if args.no_timing else observer_timing(scenario, design)
     report = write_report(out, scenario, design, table, timing)
     print(report["overview"])

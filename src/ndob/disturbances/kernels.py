@@ -9,18 +9,9 @@ from __future__ import annotations
 import math
 
 from ndob.engine.jit import kernel
+from ndob.engine.linalg import sign
 
 TWO_PI = 2.0 * math.pi
-
-
-@kernel
-def _sign(v):  # type: ignore[no-untyped-def]
-    """numpy.sign: ±1, 0 for 0 (its sign kept), NaN for NaN."""
-    if v > 0.0:
-        return 1.0
-    if v < 0.0:
-        return -1.0
-    return v
 
 
 @kernel
@@ -33,7 +24,7 @@ def stribeck(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-def]
     eps = f[0]
     for j in range(n):
         v = dq[j]
-        sgn = math.tanh(v / eps) if i[0] == 1 else _sign(v)
+        sgn = math.tanh(v / eps) if i[0] == 1 else sign(v)
         stribeck_factor = math.exp(-(v * v) * f[1 + 3 * n + j])
         level = f[1 + j] * (1.0 - stribeck_factor) + f[1 + n + j] * stribeck_factor
         out[j] += -(sgn * level + f[1 + 2 * n + j] * v)
@@ -96,6 +87,6 @@ def stribeck_residual(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-de
     eps = f[0]
     for j in range(n):
         v = dq[j]
-        sgn = math.tanh(v / eps) if i[0] == 1 else _sign(v)
+        sgn = math.tanh(v / eps) if i[0] == 1 else sign(v)
         e = math.exp(-(v * v) * f[1 + 3 * n + j])
         out[j] += (f[1 + n + j] - f[1 + j]) * (1.0 - e) * sgn

@@ -7,12 +7,23 @@ Every sum starts from 0.0 and runs in index order, so a kernel and its interpret
 - `matvec_transposed(A, x, out)`: out ← Aᵀ x (column j summed over rows i = 0..n−1);
 - `solve(A, b)`: b ← A⁻¹ b by LU with partial pivoting (the elimination of LAPACK's gesv:
   the largest |pivot| in the column, the first one on ties); A is destroyed. A zero pivot
-  gives inf or NaN, which the loop's divergence check reports.
+  gives inf or NaN, which the loop's divergence check reports;
+- `sign(v)`: numpy.sign of a scalar (±1, 0 for 0 with its sign kept, NaN for NaN).
 """
 
 from __future__ import annotations
 
 from ndob.engine.jit import kernel
+
+
+@kernel
+def sign(v):  # type: ignore[no-untyped-def]
+    """numpy.sign: ±1, 0 for 0 (its sign kept), NaN for NaN."""
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    return v
 
 
 @kernel

@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike
 from ndob._validate import FloatArray, as_vector, require_positive
 from ndob.contracts import Model, Observer, ObserverKernels, Packed
 from ndob.engine.jit import kernel
+from ndob.engine.linalg import sign
 from ndob.errors import ConfigError, ShapeError
 from ndob.models.base import require_model
 from ndob.observers.bandwidth import require_bandwidth
@@ -54,16 +55,6 @@ from ndob.registry import BuildContext, Kind
 from ndob.scenario import fields as F
 
 # ---- kernels; f = (k₁ (n), k₂ (n), k₃ (n), k₄ (n)); x = (p̂ (n), σ (n)) ----
-
-
-@kernel
-def _sign(v):  # type: ignore[no-untyped-def]
-    """±1, and 0 at 0 (NaN stays NaN)."""
-    if v > 0.0:
-        return 1.0
-    if v < 0.0:
-        return -1.0
-    return v
 
 
 @kernel
@@ -92,7 +83,7 @@ def sliding_momentum_derivative(f, i, ws, t, s, mats, tau, x, dx):  # type: igno
         e[a] = generalized_momentum(s, mats, a) - x[a]
     for j in range(n):
         u = momentum_input(s, mats, tau, j)
-        sg = _sign(e[j])
+        sg = sign(e[j])
         root = math.sqrt(abs(e[j]))
         dx[j] = u + x[n + j] + f[j] * root * sg + f[2 * n + j] * e[j]
         dx[n + j] = f[n + j] * sg + f[3 * n + j] * e[j]

@@ -24,6 +24,24 @@ def _clean(value: Any) -> Any:
     return value
 
 
+def executor_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The executor keywords of `run_sweep` / `run_compare` from --workers, --dask-local and
+    --scheduler (`ConfigError` for a combination that makes no sense)."""
+    if args.scheduler is not None and args.dask_local is not None:
+        raise ConfigError("give either --scheduler or --dask-local, not both")
+    dask = args.scheduler is not None or args.dask_local is not None
+    if dask and args.workers is not None:
+        raise ConfigError(
+            "--workers is for the local executor; size a Dask cluster with --dask-local"
+        )
+    return {
+        "executor": "dask" if dask else "local",
+        "workers": args.workers,
+        "scheduler": args.scheduler,
+        "dask_local": args.dask_local,
+    }
+
+
 def run_from_cli(args: argparse.Namespace) -> int:
     """The `sweep` subcommand (arguments: see `ndob.cli.build_parser`)."""
     from ndob.scenario import load_scenario
@@ -32,22 +50,13 @@ def run_from_cli(args: argparse.Namespace) -> int:
     from ndob.sweep.figures import write_figures
     from ndob.sweep.summary import summarize
 
-    if args.scheduler is not None and args.dask_local is not None:
-        raise ConfigError("give either --scheduler or --dask-local, not both")
-    dask = args.scheduler is not None or args.dask_local is not None
-    if dask and args.workers is not None:
-        raise ConfigError(
-            "--workers is for the local executor; size a Dask cluster with --dask-local"
-        )
+    options = executor_options(args)
     scenario = load_scenario(args.scenario)
     out = Path(args.out or Path("out") / f"{scenario['scenario']['name']}_sweep")
     table = run_sweep(
         scenario,
         out,
-        executor="dask" if dask else "local",
-        workers=args.workers,
-        scheduler=args.scheduler,
-        dask_local=args.dask_local,
+        **options,
         samples=args.samples,
         quiet=args.quiet,
     )
