@@ -10,18 +10,9 @@ import math
 
 from ndob.engine import linalg
 from ndob.engine.jit import kernel, large_kernel
+from ndob.engine.linalg import sign
 
 TWO_PI = 2.0 * math.pi
-
-
-@kernel
-def _sign(v):  # type: ignore[no-untyped-def]
-    """numpy.sign: ±1, 0 for 0 (its sign kept), NaN for NaN."""
-    if v > 0.0:
-        return 1.0
-    if v < 0.0:
-        return -1.0
-    return v
 
 
 @kernel
@@ -42,7 +33,7 @@ def stribeck(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-def]
     eps = f[0]
     for j in range(n):
         v = dq[j]
-        sgn = math.tanh(v / eps) if i[0] == 1 else _sign(v)
+        sgn = math.tanh(v / eps) if i[0] == 1 else sign(v)
         level = stribeck_level(f[1 + j], f[1 + n + j], f[1 + 3 * n + j], v)
         out[j] += -(sgn * level + f[1 + 2 * n + j] * v)
 
@@ -104,7 +95,7 @@ def stribeck_residual(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-de
     eps = f[0]
     for j in range(n):
         v = dq[j]
-        sgn = math.tanh(v / eps) if i[0] == 1 else _sign(v)
+        sgn = math.tanh(v / eps) if i[0] == 1 else sign(v)
         e = math.exp(-(v * v) * f[1 + 3 * n + j])
         out[j] += (f[1 + n + j] - f[1 + j]) * (1.0 - e) * sgn
 
@@ -241,7 +232,7 @@ def karnopp_hold(f, i, ws, t, q, dq, z, M, net, out, accel):  # type: ignore[no-
         if worst < 0:
             break
         flag[worst] = 2.0
-        force[worst] = f[1 + n + worst] * _sign(force[worst])
+        force[worst] = f[1 + n + worst] * sign(force[worst])
         base[worst] += force[worst]
     for j in range(n):
         if flag[j] != 0.0:
