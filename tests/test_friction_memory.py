@@ -33,7 +33,7 @@ from ndob.disturbances.friction import (
     LuGreFriction,
 )
 from ndob.engine.jit import kernel
-from ndob.errors import ConfigError, SimulationDiverged
+from ndob.errors import ConfigError, SimulationDiverged, UnstableSampledLoop
 from ndob.models.planar import uniform_rods
 from ndob.observers import NoObserver
 from ndob.references import Step
@@ -460,3 +460,55 @@ def test_the_continuous_mode_refuses_a_stateful_term_instead_of_freezing_it() ->
     settings = SimulationSettings(duration=0.01)
     with pytest.raises(ConfigError, match="internal states"):
         simulate(plant, ctrl, Step.create([0.0], [0.0], [1e9]), settings, mode="continuous")  # type: ignore[arg-type]
+
+
+# --- the plant step RK4 can carry (LuGreFriction.check_plant) ---------------------------------
+
+
+def _open_loop(lugre: LuGreFriction, u: float, step: float, unstable: str = "refuse"):  # type: ignore[no-untyped-def]
+    """The one-joint rig's open loop with only `lugre` and u acting (`unstable` as simulate's)."""
+    terms = (
+        lugre,
+        DAHL.neutral(ROD),  # type: ignore[misc]
+        KarnoppFriction((0.0,), (0.0,), (0.0,), (1.0,), stick_window=0.0),
+        ConstantTorque((u,)),
+    )
+    plant = RigidBodyPlant(ROD, DisturbanceSum(terms), step=step)
+    ctrl = DisturbanceCompensated(NoTorque(ROD), NoObserver(1))
+    settings = SimulationSettings(duration=1.0, control_period=1e-3)
+    ref = Step.create([0.0], [0.0], [1e9])
+    return simulate(plant, ctrl, ref, settings, unstable=unstable)  # type: ignore[arg-type]
+
+
+def test_a_plant_step_rk4_cannot_carry_is_refused_and_would_be_wrong() -> None:
+    """σ₁ = 2000 on the rod (M⁻¹ = 3): h (σ₁ + σ₂) M⁻¹ = 3.0 > 2.785 at 0.5 ms, 1.5 at
+    0.25 ms. Under u = 0.5 N·m < F_s the joint must rest in presliding (stiff solver:
+    q = 6.09e-6 rad at 1 s); past the bound it slips instead, while below it it agrees."""
+    lugre = LuGreFriction(bristle_damping=(2000.0,))
+    with pytest.raises(UnstableSampledLoop, match=r"h ρ\(D M⁻¹\) = 3,.*plant_step ≤ 0.00046 s"):
+        _open_loop(lugre, 0.5, 5e-4)
+    rhs = lugre_ode(0.5, S0, 2000.0, 0.4, 1.0, 1.5, 1e-3)
+    exact = solve_ivp(rhs, (0.0, 1.0), [0.0, 0.0, 0.0], method="Radau", rtol=1e-10, atol=1e-13)
+    q_exact = exact.y[0, -1]
+    wrong = _open_loop(lugre, 0.5, 5e-4, unstable="run")
+    assert "plant_step" in wrong.metadata["sampled_check"]
+    assert abs(wrong.q[-1, 0] - q_exact) > 10 * abs(q_exact)  # a spurious slip
+    right = _open_loop(lugre, 0.5, 2.5e-4)
+    assert right.q[-1, 0] == pytest.approx(q_exact, rel=2e-3)
+
+
+def test_the_check_uses_the_lightest_mode_of_a_coupled_arm() -> None:
+    """On the Panda at its compare posture λ_max(M⁻¹(q0)) ≈ 154 (the wrist): σ₁ = 100 at
+    0.25 ms breaks the damping bound (h (σ₁ + σ₂) λ_max ≈ 3.9), σ₁ = 15 does not (0.58)."""
+    from ndob.models import load
+
+    panda = load("panda")
+    q0 = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8])
+    light = float(np.linalg.eigvalsh(np.linalg.inv(panda.mass_matrix(q0)))[-1])
+    assert 2.5e-4 * 15.1 * light < 2.785 < 2.5e-4 * 100.1 * light
+    heavy = LuGreFriction(bristle_stiffness=(1e4,), bristle_damping=(100.0,), viscous=(0.1,))
+    with pytest.raises(UnstableSampledLoop, match="presliding damping"):
+        heavy.check_plant(panda, 2.5e-4, q0)
+    LuGreFriction(bristle_stiffness=(1e4,), bristle_damping=(15.0,), viscous=(0.1,)).check_plant(
+        panda, 2.5e-4, q0
+    )

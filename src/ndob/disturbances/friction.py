@@ -31,7 +31,7 @@ from ndob._validate import FloatArray, numeric_array, require_positive
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
 from ndob.disturbances.base import _Joints, per_joint
-from ndob.errors import ConfigError, ShapeError
+from ndob.errors import ConfigError, ShapeError, UnstableSampledLoop
 from ndob.registry import BuildContext, Kind
 from ndob.scenario import fields as F
 
@@ -206,6 +206,39 @@ class _Bristles(Disturbance):
     kernels = DisturbanceKernels(
         output="torque", evaluate=_k.lugre, derivative=_k.lugre_derivative, step=_k.lugre_step
     )
+
+    def check_plant(self, model: Any, step: float, q0: FloatArray) -> None:
+        """Refuse a plant step at which RK4 cannot carry the presliding damper and spring
+        (docs/friction.md, "What RK4 still sees"), at M = M(q0) of the plant's model:
+
+            h ρ(D^½ M⁻¹ D^½) < 2.785, D = diag(σ₁ + σ₂);   h √ρ(K^½ M⁻¹ K^½) < 2, K = diag σ₀
+
+        (the presliding linearisation, ∂ż/∂v = 1). Past either bound the joint does not
+        blow up: its presliding oscillation pumps a spurious friction torque into the plant,
+        which the recorded τ_d does not show. Raises `UnstableSampledLoop`."""
+        n = model.n_joints
+        p = self.pack(n)
+        sigma0, sigma1, sigma2 = p.floats[:n], p.floats[n : 2 * n], p.floats[2 * n : 3 * n]
+        inverse = np.linalg.inv(model.mass_matrix(np.asarray(q0, dtype=float)))
+
+        def largest(gains: FloatArray) -> float:
+            root = np.sqrt(gains)
+            return float(np.linalg.eigvalsh(root[:, None] * inverse * root[None, :])[-1])
+
+        damping = step * largest(sigma1 + sigma2)
+        spring = step * math.sqrt(max(largest(sigma0), 0.0))
+        if damping < 2.785 and spring < 2.0:
+            return
+        name = type(self).__name__
+        worst = "damping σ₁ + σ₂" if damping / 2.785 >= spring / 2.0 else "stiffness σ₀"
+        limit = step * min(2.785 / damping if damping else math.inf, 2.0 / spring if spring else math.inf)
+        raise UnstableSampledLoop(
+            f"{name}: at plant_step = {step:g} s the plant's RK4 cannot carry the bristles' "
+            f"presliding {worst} on the lightest mode of M(q0) (h ρ(D M⁻¹) = {damping:.3g}, "
+            f"must be < 2.785; h ω₀ = {spring:.3g}, must be < 2); the run would add a spurious "
+            f"friction torque the recorded τ_d does not show. Use plant_step ≤ {limit:.2g} s, "
+            "or a smaller bristle_damping / bristle_stiffness (docs/friction.md)"
+        )
 
     def _host(self, n: int) -> Packed:
         cache = self.__dict__.setdefault("_host_packs", {})

@@ -358,6 +358,15 @@ def pack_loop(
             warning = cache.check(hook, component, law, settings, q0, unstable == "run")
             if warning is not None:
                 warnings.append(warning)
+    for term in terms:  # a term the plant's integrator cannot carry at its step
+        plant_check = getattr(term, "check_plant", None)
+        if plant_check is not None:
+            try:
+                plant_check(model, plant.step, q0)
+            except UnstableSampledLoop as exc:
+                if unstable != "run":
+                    raise
+                warnings.append(str(exc))
     z0 = np.concatenate([t.initial_state(n) for t in terms] or [np.zeros(0)])
     stage_seeds = tuple(
         (int(getattr(s.component, "seed", 0)), s.packed.randoms)
