@@ -32,6 +32,7 @@ from ndob.models import load
 from ndob.models.planar import uniform_rods
 from ndob.observers import NoObserver
 from ndob.references import Sinusoid, Step
+from ndob.scenario import bundled_scenario, load_scenario
 from ndob.sensing import (
     CommandDelay,
     CommandLoss,
@@ -652,19 +653,20 @@ def test_continuous_mode_refuses_stages():
 
 
 def test_the_paper_study_runs_with_an_encoder(tmp_path):
-    """scenarios/paper_scara.toml, copied with an 18-bit encoder on every joint (1 µm on the
-    prismatic one) and a shorter run: every case runs compiled, the encoder in its loop."""
+    """scenarios/paper_encoder.toml: the paper's study with an 18-bit encoder on every joint
+    (1 µm on the prismatic one) and the backward-difference velocity, shortened: both cases
+    run compiled with those stages, which the results and the report record."""
     from ndob.io.study import run_study
-    from ndob.scenario import build_case, bundled_scenario, load_scenario
+    from ndob.scenario import build_case
 
-    text = bundled_scenario("paper_scara").read_text()
-    text = text.replace("duration = 20.0", "duration = 8.0", 1)
-    text += "\n[sensing.encoder]\ncounts_per_revolution = 262144\nlinear_resolution = 1e-6\n"
+    text = bundled_scenario("paper_encoder").read_text()
+    text = text.replace("duration = 10.0", "duration = 8.0", 1)
     path = tmp_path / "paper_encoder.toml"
     path.write_text(text)
     scenario = load_scenario(path)
     case = build_case(scenario, "dob")
-    assert case.settings.sensing == (EncoderQuantisation.from_counts(case.plant.model, 2**18),)
+    encoder = EncoderQuantisation.from_counts(case.plant.model, 2**18)
+    assert case.settings.sensing == (encoder, VelocityEstimator("backward_difference"))
     metrics = run_study(scenario, tmp_path / "out", quiet=True)
     for name in ("ctc", "dob"):
         entry = metrics["cases"][name]
@@ -672,4 +674,56 @@ def test_the_paper_study_runs_with_an_encoder(tmp_path):
         assert all(np.isfinite(entry["rms_error"]))
     # The observer still removes most of the tracking error (quantisation is 24 µrad).
     assert sum(metrics["cases"]["dob"]["rms_error"]) < sum(metrics["cases"]["ctc"]["rms_error"])
-    assert (tmp_path / "out" / "report.md").is_file()
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "Sensing stages, in order: EncoderQuantisation" in report
+    assert "method backward\\_difference" in report
+
+
+# --- a comparison case with its own stages (ndob compare) -------------------------------------
+
+
+def test_a_compare_case_replaces_the_scenarios_stages() -> None:
+    """paper_encoder.toml: the base [sensing] has the encoder and the backward difference;
+    its `ideal` case drops every stage, its `encoder_low_pass` case swaps the estimator."""
+    from ndob.compare.design import parse_design
+    from ndob.compare.run import build_run
+    from ndob.sensing import EncoderQuantisation, VelocityEstimator
+
+    scenario = load_scenario(bundled_scenario("paper_encoder"))
+    design = parse_design(scenario)
+    firsts = {s.case: s for s in reversed(design.samples())}
+    method = design.methods[1]
+    kinds = {}
+    for name, sample in firsts.items():
+        _, case = build_run(scenario, design, sample, method)
+        kinds[name] = [type(s).__name__ for s in case.settings.sensing]
+        velocity = [s for s in case.settings.sensing if isinstance(s, VelocityEstimator)]
+        if velocity:
+            kinds[name].append(velocity[0].method)
+        encoder = [s for s in case.settings.sensing if isinstance(s, EncoderQuantisation)]
+        if encoder:
+            assert encoder[0].resolution[0] == pytest.approx(2 * math.pi / 2**18)
+    assert kinds == {
+        "ideal": [],
+        "encoder": ["EncoderQuantisation", "VelocityEstimator", "backward_difference"],
+        "encoder_low_pass": ["EncoderQuantisation", "VelocityEstimator", "low_pass"],
+    }
+
+
+def test_a_compare_case_stage_error_names_the_case_and_key(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from ndob.compare.design import parse_design
+
+    text = (
+        bundled_scenario("paper_encoder")
+        .read_text()
+        .replace(
+            'velocity = { method = "low_pass", cutoff = 100.0 }',
+            'velocity = { method = "low_pass", cutof = 100.0 }',
+        )
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    with pytest.raises(
+        ConfigError, match=r"cases\.encoder_low_pass \[sensing\.velocity\]: unknown key 'cutof'"
+    ):
+        parse_design(load_scenario(path))

@@ -26,6 +26,10 @@
     terms = []
     mass_scale = 1.2               # plant model × this (the controller keeps the nominal)
     payload_mass = 0.5             # kg added at the plant's tool
+    [compare.cases.encoder]        # a case may replace the scenario's [sensing] and/or
+    terms = []                     # [actuation] with its own tables (same keys; a preset
+    sensing = { encoder = { counts_per_revolution = 262144 }, velocity = { method = "backward_difference" } }
+                                   # there brings its stages, not its rate or limits)
 
 Collision detection (optional; `ndob.analysis.collision`): with a `detection_threshold`,
 every run's τ̂_d goes through a static-threshold detector and its row gets
@@ -81,7 +85,15 @@ KEYS = {
     "detection_hold_off",
     "detection_window",
 }
-CASE_KEYS = {"terms", "mass_scale", "payload_mass", "label", "collision_times"}
+CASE_KEYS = {
+    "terms",
+    "mass_scale",
+    "payload_mass",
+    "label",
+    "collision_times",
+    "sensing",
+    "actuation",
+}
 #: Default `detection_window`, s.
 DETECTION_WINDOW = 0.2
 
@@ -111,6 +123,9 @@ class DisturbanceCase:
     collision_times: tuple[float, ...] | None = None
     #: The onsets of the case's collisions, s (module docs).
     collisions: tuple[float, ...] = ()
+    #: The case's own [sensing] / [actuation] sections, validated (None: the scenario's).
+    sensing: dict[str, Any] | None = None
+    actuation: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -169,6 +184,8 @@ class CompareDesign:
             "cases": [
                 [c.name, list(c.terms), c.mass_scale, c.payload_mass]
                 + ([list(c.collision_times)] if c.collision_times is not None else [])
+                + ([{"sensing": c.sensing}] if c.sensing is not None else [])
+                + ([{"actuation": c.actuation}] if c.actuation is not None else [])
                 for c in self.cases
             ],
             "bandwidth": self.bandwidth,
@@ -398,6 +415,7 @@ def _case(
         explicit = _numbers(here, "collision_times", spec["collision_times"], strict=False)
         if any(b <= a for a, b in zip(explicit, explicit[1:], strict=False)):
             raise ConfigError(f"{here}: 'collision_times' must increase, got {list(explicit)}")
+    stages = _case_stages(spec, here, registry)
     return DisturbanceCase(
         name=name,
         terms=tuple(terms),
@@ -406,7 +424,25 @@ def _case(
         label=label,
         collision_times=explicit,
         collisions=explicit if explicit is not None else _term_onsets(terms),
+        sensing=stages.get("sensing"),
+        actuation=stages.get("actuation"),
     )
+
+
+def _case_stages(spec: dict[str, Any], here: str, registry: Any) -> dict[str, Any]:
+    """A case's `sensing` / `actuation` tables, validated as the scenario's [sensing] and
+    [actuation] sections are (`ndob.scenario.load`). They replace the scenario's section of
+    that side for the case's runs; a preset named there brings its stages only (the control
+    period and torque limits stay the scenario's: every case runs at the same rate)."""
+    from ndob.scenario.load import stage_sections
+
+    given = {side: spec[side] for side in ("sensing", "actuation") if side in spec}
+    if not given:
+        return {}
+    out: dict[str, Any] = {"simulation": {}}
+    fixed = {"control_period": None, "torque_limit": None}  # presets do not set them here
+    stage_sections({**given, "simulation": fixed}, out, here, registry, sides=tuple(given))
+    return {side: out[side] for side in given}
 
 
 def _term_onsets(terms: list[dict[str, Any]]) -> tuple[float, ...]:

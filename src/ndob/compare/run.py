@@ -114,6 +114,9 @@ def sample_scenario(
     noise["velocity_std"] = _scaled(noise["velocity_std"], sample.noise)
     noise["seed"] = int(noise["seed"]) + sample.seed
     out["disturbance"] = []
+    for side in ("sensing", "actuation"):  # a case's own stages replace the scenario's
+        if getattr(case, side) is not None:
+            out[side] = copy.deepcopy(getattr(case, side))
     ctrl = out["controller"]
     for key in registry.get_kind("law", ctrl["law"]).fields:
         ctrl.pop(key, None)

@@ -7,20 +7,32 @@ Every term implements the `Disturbance` contract:
 - `breakpoints(t_end) -> tuple[float, ...]`: the times in (0, t_end) where the term jumps,
   so that the integrator can land exactly on them.
 
-Terms compose with `DisturbanceSum` (or `+`).
+Terms compose with `DisturbanceSum` (or `+`). Friction with memory and sticking (LuGre,
+Dahl, Karnopp) is in `docs/friction.md`; collisions (`Collision`) in its module.
 """
 
 from ndob.disturbances.base import Disturbance, DisturbanceSum, NoDisturbance
-from ndob.disturbances.friction import StribeckFriction
-from ndob.disturbances.torques import ConstantTorque, SinusoidalTorque, StepTorque
+from ndob.disturbances.collision import Collision
+from ndob.disturbances.friction import (
+    DahlFriction,
+    KarnoppFriction,
+    LuGreFriction,
+    StribeckFriction,
+)
+from ndob.disturbances.torques import ConstantTorque, RampTorque, SinusoidalTorque, StepTorque
 from ndob.disturbances.wrench import EndEffectorWrench
 
 __all__ = [
+    "Collision",
     "ConstantTorque",
+    "DahlFriction",
     "Disturbance",
     "DisturbanceSum",
     "EndEffectorWrench",
+    "KarnoppFriction",
+    "LuGreFriction",
     "NoDisturbance",
+    "RampTorque",
     "SinusoidalTorque",
     "StepTorque",
     "StribeckFriction",

@@ -231,7 +231,9 @@ class _Bristles(Disturbance):
             return
         name = type(self).__name__
         worst = "damping σ₁ + σ₂" if damping / 2.785 >= spring / 2.0 else "stiffness σ₀"
-        limit = step * min(2.785 / damping if damping else math.inf, 2.0 / spring if spring else math.inf)
+        limit = step * min(
+            2.785 / damping if damping else math.inf, 2.0 / spring if spring else math.inf
+        )
         raise UnstableSampledLoop(
             f"{name}: at plant_step = {step:g} s the plant's RK4 cannot carry the bristles' "
             f"presliding {worst} on the lightest mode of M(q0) (h ρ(D M⁻¹) = {damping:.3g}, "

@@ -176,6 +176,36 @@ def _path_label(case: dict[str, Any]) -> str:
     return f"{path} ({reason})" if path != "compiled" and reason else path
 
 
+def _stage_lines(result: SimulationResult) -> list[str]:
+    """What the controller measured and what the plant received: the run's sensing and
+    actuation stages (docs/sensing.md), from its metadata; nothing when there are none."""
+
+    def shown(value: object) -> str:
+        if isinstance(value, list):
+            distinct = {f"{v:.4g}" if isinstance(v, float) else str(v) for v in value}
+            return (
+                next(iter(distinct))
+                if len(distinct) == 1
+                else "["
+                + ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in value)
+                + "]"
+            )
+        return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+    lines = []
+    for side in ("sensing", "actuation"):
+        stages = result.metadata.get(side) or []
+        if stages:
+            text = "; ".join(
+                f"{st['stage']} ("
+                + ", ".join(f"{k} {shown(v)}" for k, v in st.items() if k != "stage")
+                + ")"
+                for st in stages
+            )
+            lines += [f"{side.capitalize()} stages, in order: {md(text)}.", ""]
+    return lines
+
+
 def write_report(
     path: Path,
     scenario: dict[str, Any],
@@ -202,6 +232,7 @@ def write_report(
         + ", ".join(sorted({_path_label(m) for m in metrics["cases"].values()}))
         + ".",
         "",
+        *_stage_lines(first),
         "Versions: " + ", ".join(f"{k} {v}" for k, v in metrics["versions"].items()) + ".",
         "",
         "## Figures",

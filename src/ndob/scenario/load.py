@@ -87,7 +87,7 @@ def validate(
     out: dict[str, Any] = {"source": source}
     for section in ("scenario", "simulation", "noise", "plant"):
         out[section] = fill(f"{source} [{section}]", raw.get(section, {}), schema.allowed(section))
-    _stage_sections(raw, out, source, registry)
+    stage_sections(raw, out, source, registry)
     where = f"{source} [controller]"
     ctrl = raw.get("controller", {})
     if not isinstance(ctrl, dict):
@@ -135,7 +135,13 @@ def validate(
     return out
 
 
-def _stage_sections(raw: dict[str, Any], out: dict[str, Any], source: str, registry: Any) -> None:
+def stage_sections(
+    raw: dict[str, Any],
+    out: dict[str, Any],
+    source: str,
+    registry: Any,
+    sides: tuple[str, ...] = ("sensing", "actuation"),
+) -> None:
     """[sensing] and [actuation]: a `preset` and one table per stage kind
     (`ndob.sensing.presets`), each checked against its kind's keys plus `enabled`. The
     result, per side, is in the same form, complete: {"preset": name, kind: {"enabled":
@@ -147,6 +153,8 @@ def _stage_sections(raw: dict[str, Any], out: dict[str, Any], source: str, regis
     given_sim = raw.get("simulation", {}) if isinstance(raw.get("simulation"), dict) else {}
     periods: dict[float, str] = {}
     for side, role in SIDES.items():
+        if side not in sides:
+            continue
         where = f"{source} [{side}]"
         table = raw.get(side, {})
         if not isinstance(table, dict):

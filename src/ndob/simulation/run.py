@@ -85,6 +85,18 @@ def diverged_error(failure: str, time: float, partial: SimulationResult) -> Simu
     )
 
 
+def _stage_record(stage: Any) -> dict[str, Any]:
+    """A sensing or actuation stage as metadata: its class and its fields."""
+    import dataclasses
+
+    record: dict[str, Any] = {"stage": type(stage).__name__}
+    if dataclasses.is_dataclass(stage):
+        for f in dataclasses.fields(stage):
+            value = getattr(stage, f.name)
+            record[f.name] = list(value) if isinstance(value, tuple) else value
+    return record
+
+
 def assemble(
     record: np.ndarray,
     t: np.ndarray,
@@ -122,6 +134,8 @@ def assemble(
             "seed": settings.noise.seed,
         },
         "torque_limit": settings.torque_limit,
+        "sensing": [_stage_record(s) for s in settings.sensing],
+        "actuation": [_stage_record(s) for s in settings.actuation],
         "mode": "sampled",
         **metadata,
     }
