@@ -764,6 +764,23 @@ DISTURBANCE_KEYS: dict[str, dict[str, Kind]] = {
         "viscous": "nonneg_vec",
         "stribeck_velocity": "pos_vec",
         "smooth_epsilon": "nonneg",
+        "stick_window": "nonneg",
+        "stick_time": "nonneg",
+    },
+    "lugre": {
+        "kind": "kind",
+        "bristle_stiffness": "nonneg_vec",
+        "bristle_damping": "nonneg_vec",
+        "viscous": "nonneg_vec",
+        "coulomb": "pos_vec",
+        "static": "pos_vec",
+        "stribeck_velocity": "pos_vec",
+    },
+    "dahl": {
+        "kind": "kind",
+        "bristle_stiffness": "nonneg_vec",
+        "coulomb": "pos_vec",
+        "viscous": "nonneg_vec",
     },
     "payload": {"kind": "kind", "weights": "weights", "switch_times": "switch_times"},
     "wrench": {"kind": "kind", "times": "wrench_times", "wrenches": "wrenches"},
@@ -795,6 +812,8 @@ REQUIRED = {
     ("reference", "quintic"): ("start", "goal", "duration"),
     ("disturbance", "stribeck"): ("coulomb", "static", "viscous", "stribeck_velocity"),
     ("disturbance", "payload"): ("weights",),
+    ("disturbance", "lugre"): (),
+    ("disturbance", "dahl"): (),
     ("disturbance", "wrench"): ("times", "wrenches"),
     ("disturbance", "constant"): ("value",),
     ("disturbance", "step"): ("time", "before", "after"),
@@ -915,6 +934,10 @@ def valid_alternatives(key: str, kind: Kind, n: int, doc: dict[str, Any]) -> lis
         "viscous": [0.1, vector(n, 0.05)],
         "stribeck_velocity": [0.1, vector(n, 0.05)],
         "smooth_epsilon": [0.01],
+        "stick_window": [0.0, 1e-3],
+        "stick_time": [0.0, 0.01],
+        "bristle_stiffness": [1e4, vector(n, 2e4)],
+        "bristle_damping": [10.0, vector(n, 5.0)],
         "weights": [[0.0, 5.0], [10.0, 0.0], [3.0, 3.0]],
         "switch_times": [[0.02]],
         "value": [vector(n, 0.1)],
@@ -1269,6 +1292,15 @@ def disturbance_variant(kind: str, n: int) -> dict[str, Any]:
             "wrenches": [[0.0, 0.0, -5.0], [0.0, 0.0, -2.0, 0.0, 0.0, 0.0]],
         },
         "constant": {"kind": "constant", "value": vector(n, 0.1)},
+        "lugre": {
+            "kind": "lugre",
+            "bristle_stiffness": 1e4,
+            "bristle_damping": 10.0,
+            "coulomb": vector(n, 0.3),
+            "static": vector(n, 0.5),
+            "stribeck_velocity": 0.05,
+        },
+        "dahl": {"kind": "dahl", "bristle_stiffness": 1e4, "coulomb": 0.3},
         "step": {"kind": "step", "time": 0.02, "before": 0.0, "after": vector(n, 0.2)},
         "sinusoid": {
             "kind": "sinusoid",
@@ -1371,7 +1403,9 @@ def scenario_doc(draw: Any, group: str) -> tuple[str, dict[str, Any]]:
             doc["reference"] = reference_variant(kind, n)
             label += f"+{kind} reference"
     if group == "disturbance":
-        extra = draw(st.sampled_from([None, "wrench", "constant", "step", "sinusoid"]))
+        extra = draw(
+            st.sampled_from([None, "wrench", "constant", "step", "sinusoid", "lugre", "dahl"])
+        )
         if extra:
             doc["disturbance"].append(disturbance_variant(extra, n))
             label += f"+{extra} disturbance"

@@ -99,3 +99,93 @@ def test_every_robot_runs_the_paper_observer_compiled(loops, name, discretizatio
         a, b = getattr(compiled, series), getattr(python, series)
         scale = max(1.0, float(np.abs(b).max()))
         np.testing.assert_allclose(a, b, rtol=0, atol=1e3 * ATOL * scale, err_msg=series)
+
+
+# --- every sensing and actuation stage, friction with memory, Karnopp and a collision --------
+
+
+def _realistic(model):  # type: ignore[no-untyped-def]
+    """The paper's observer (implicit) with every stage of `ndob.sensing` on, LuGre friction
+    (σ₀, σ₁ from the robot's lightest mode so that `LuGreFriction.check_plant` accepts the
+    0.25 ms plant step), Karnopp's stick and a tool collision; 1 kHz, 20 control periods."""
+    from ndob.disturbances import Collision, DisturbanceSum, KarnoppFriction, LuGreFriction
+    from ndob.sensing import (
+        CommandDelay,
+        CommandLoss,
+        CommandLowPass,
+        EncoderQuantisation,
+        SensorDelay,
+        SensorLoss,
+        TorqueRateLimit,
+        VelocityEstimator,
+    )
+    from ndob.simulation import SensorNoise
+
+    n = model.n_joints
+    q0 = np.full(n, 0.1)
+    step = PERIOD / 4
+    light = float(np.linalg.eigvalsh(np.linalg.inv(model.mass_matrix(q0)))[-1])
+    lugre = LuGreFriction(
+        bristle_stiffness=(min(1e4, 0.25 * (2.0 / step) ** 2 / light),),
+        bristle_damping=(min(15.0, 1.0 / (step * light)),),
+        viscous=(0.0,),
+        coulomb=(0.2,),
+        static=(0.3,),
+        stribeck_velocity=(0.01,),
+    )
+    stick = KarnoppFriction((0.1,), (0.2,), (0.01,), (0.05,), stick_window=1e-3)
+    collision = Collision(times=(0.005,), durations=(0.005,), wrenches=((5.0, 0.0, -5.0),))
+    plant = RigidBodyPlant(model, DisturbanceSum((lugre, stick, collision)), step=step)
+    smallest = 1.0 / light
+    law = ComputedTorque.create(model, 25.0, 10.0)
+    alpha = 20.0 * smallest / PERIOD + 2.0 * PERIOD / smallest
+    observer = PaperObserver(model, alpha, 4.0, discretization="implicit")
+    reference = Sinusoid.create(np.full(n, 0.05), np.full(n, 2.0), offset=q0)
+    settings = SimulationSettings(
+        duration=STEPS * PERIOD,
+        control_period=PERIOD,
+        noise=SensorNoise(1e-5, 1e-3, seed=3),
+        torque_limit=50.0,
+        sensing=(
+            EncoderQuantisation.from_counts(model, 2**18),
+            VelocityEstimator("savitzky_golay", window=5, order=2),
+            SensorDelay(1),
+            SensorLoss(0.05, seed=4),
+        ),
+        actuation=(
+            CommandLowPass(100.0),
+            TorqueRateLimit(1000.0),
+            CommandDelay(1),
+            CommandLoss(0.05, seed=5),
+        ),
+    )
+    return plant, DisturbanceCompensated(law, observer), reference, settings, q0
+
+
+@pytest.fixture(scope="module")
+def realistic_loops(tmp_path_factory):  # type: ignore[no-untyped-def]
+    folder = tmp_path_factory.mktemp("urdf_realistic")
+    out = {name: _realistic(_robot(name, folder)) for name in ROBOTS}
+    compile_ahead([parts[:4] for parts in out.values()])
+    return out
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_every_robot_runs_every_stage_and_friction_with_memory_compiled(
+    realistic_loops, name
+) -> None:  # type: ignore[no-untyped-def]
+    plant, ctrl, ref, settings, q0 = realistic_loops[name]
+    compiled = simulate(plant, ctrl, ref, settings, initial_position=q0)
+    assert compiled.metadata["path"] == "compiled", compiled.metadata["path_reason"]
+    assert not compiled.diverged
+    assert [s["stage"] for s in compiled.metadata["sensing"]] == [
+        "EncoderQuantisation",
+        "VelocityEstimator",
+        "SensorDelay",
+        "SensorLoss",
+    ]
+    python = simulate(plant, ctrl, ref, settings, initial_position=q0, path="python")
+    for series in ("q", "dq", "tau", "tau_d", "tau_hat"):
+        a, b = getattr(compiled, series), getattr(python, series)
+        scale = max(1.0, float(np.abs(b).max()))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e3 * ATOL * scale, err_msg=series)
