@@ -80,10 +80,12 @@ def test_neutral_terms_add_nothing() -> None:
         if kind.neutral is None:
             continue
         term = kind.neutral(model)
+        states = term.pack(4).state  # a stateful term adds nothing whatever its state
         for _ in range(5):
             q, dq = rng.uniform(-1, 1, 4), rng.uniform(-2, 2, 4)
             t = float(rng.uniform(0, 10))
-            assert np.array_equal(term.torque(t, q, dq, model), np.zeros(4)), kind.name
+            z = rng.uniform(-1e-3, 1e-3, states) if states else None
+            assert np.array_equal(term.torque(t, q, dq, model, z), np.zeros(4)), kind.name
 
 
 def test_ramp_torque_closed_form() -> None:

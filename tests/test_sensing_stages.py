@@ -727,3 +727,55 @@ def test_a_compare_case_stage_error_names_the_case_and_key(tmp_path) -> None:  #
         ConfigError, match=r"cases\.encoder_low_pass \[sensing\.velocity\]: unknown key 'cutof'"
     ):
         parse_design(load_scenario(path))
+
+
+def test_a_sweep_varies_a_stage_key_and_refuses_a_frozen_one(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from ndob.scenario import build_case
+    from ndob.sweep.design import parse_design
+    from ndob.sweep.samples import sample_scenario
+
+    text = bundled_scenario("paper_encoder").read_text()
+    grid = '\n[sweep.grid]\n"sensing.encoder.counts_per_revolution" = [4096, 65536]\n'
+    path = tmp_path / "s.toml"
+    path.write_text(text + grid)
+    scenario = load_scenario(path)
+    design = parse_design(scenario)
+    for i, counts in enumerate((4096, 65536)):
+        case = build_case(sample_scenario(scenario, design, i), "dob")
+        encoder = case.settings.sensing[0]
+        assert encoder.resolution[0] == pytest.approx(2 * math.pi / counts)
+        assert encoder.resolution[2] == pytest.approx(1e-6)  # the prismatic joint's
+    path.write_text(text + '\n[sweep.grid]\n"sensing.velocity.method" = ["low_pass"]\n')
+    with pytest.raises(ConfigError, match="cannot be swept"):
+        parse_design(load_scenario(path))
+    path.write_text(text + '\n[sweep.grid]\n"actuation.delay.samples" = [0, 1]\n')
+    with pytest.raises(ConfigError, match=r"no \[actuation\.delay\] stage.*none"):
+        parse_design(load_scenario(path))
+
+
+def test_check_component_closes_the_loop_around_a_stage(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """`check_component(loop=True)` puts a sensing or command stage in its short loop (and
+    runs it compiled and interpreted)."""
+    import ndob.simulation.run as run
+    from ndob.engine import check_component
+    from ndob.models import Scara
+
+    seen = []
+    real = run.simulate
+
+    def spy(plant, controller, reference, settings, **kw):  # type: ignore[no-untyped-def]
+        seen.append((settings.sensing, settings.actuation, kw.get("path")))
+        return real(plant, controller, reference, settings, **kw)
+
+    monkeypatch.setattr(run, "simulate", spy)
+    model = Scara()
+    alpha_beta, rate = VelocityEstimator("alpha_beta"), TorqueRateLimit(500.0)
+    for stage in (alpha_beta, rate):
+        report = check_component(stage, model, loop=True)
+        assert report.ok, report.problems
+    assert seen == [
+        ((alpha_beta,), (), "compiled"),
+        ((alpha_beta,), (), "python"),
+        ((), (rate,), "compiled"),
+        ((), (rate,), "python"),
+    ]

@@ -436,7 +436,7 @@ def _case_stages(spec: dict[str, Any], here: str, registry: Any) -> dict[str, An
     period and torque limits stay the scenario's: every case runs at the same rate)."""
     from ndob.scenario.load import stage_sections
 
-    given = {side: spec[side] for side in ("sensing", "actuation") if side in spec}
+    given: dict[str, Any] = {s: spec[s] for s in ("sensing", "actuation") if s in spec}
     if not given:
         return {}
     out: dict[str, Any] = {"simulation": {}}

@@ -448,7 +448,11 @@ def _check_loop(report: _Report, component: Any, role: str, model: Any, duration
     disturbance = component if role == "disturbance" else NoDisturbance()
     plant = RigidBodyPlant(plant_model, disturbance, step=5e-4)
     controller = DisturbanceCompensated(law, observer)
-    settings = SimulationSettings(duration=duration)
+    settings = SimulationSettings(
+        duration=duration,
+        sensing=(component,) if role == "sensor" else (),
+        actuation=(component,) if role == "command" else (),
+    )
     results = []
     for path in ("compiled", "python"):
         if path == "compiled" and type(component).compiled_reason is not None:

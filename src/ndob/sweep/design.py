@@ -19,8 +19,11 @@
 
 **Parameter paths** address the validated scenario dict: `SECTION.KEY` for `simulation`,
 `noise`, `plant`, `controller` and `reference`; `disturbance.INDEX.KEY` for the INDEX-th
-(from 0) `[[disturbance]]` table; `cases.NAME.KEY` for one case. `kind` and `observer`
-cannot be swept (declare separate cases instead).
+(from 0) `[[disturbance]]` table; `cases.NAME.KEY` for one case; `sensing.STAGE.KEY` and
+`actuation.STAGE.KEY` for a stage the scenario has (`"sensing.encoder.counts_per_revolution"
+= [4096, 65536, 262144]`, `"actuation.delay.samples" = [0, 1, 2]`). `kind`, `observer`,
+a stage's `enabled` and a velocity estimator's `method` cannot be swept (declare separate
+cases, or separate files, instead).
 
 **Distributions** (keys of a parameter entry): `uniform(low, high)`, `normal(mean, std)`,
 `loguniform(low, high)` (log-uniform, 0 < low < high) and `integers(low, high)` (high
@@ -58,7 +61,8 @@ DISTRIBUTIONS = {
 }
 ENTRY_KEYS = ("dist", "low", "high", "mean", "std", "size", "scale")
 SECTIONS = ("simulation", "noise", "plant", "controller", "reference")
-FROZEN_KEYS = ("kind", "observer")
+STAGE_SIDES = ("sensing", "actuation")
+FROZEN_KEYS = ("kind", "observer", "enabled", "method")
 
 
 @dataclass(frozen=True)
@@ -194,9 +198,19 @@ def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, st
             )
         table, key = scenario["cases"][parts[1]], parts[2]
         label = f"[cases.{parts[1]}]"
+    elif head in STAGE_SIDES and len(parts) == 3:
+        stages = [k for k in scenario.get(head, {}) if k != "preset"]
+        if parts[1] not in stages:
+            raise ConfigError(
+                f"{bad}: no [{head}.{parts[1]}] stage in the scenario; its stages are "
+                f"{', '.join(stages) or 'none'} (give the table, then sweep its keys)"
+            )
+        table, key = scenario[head][parts[1]], parts[2]
+        label = f"[{head}.{parts[1]}]"
     else:
         raise ConfigError(
-            f"{bad}; write SECTION.KEY ({', '.join(SECTIONS)}), disturbance.INDEX.KEY or cases.NAME.KEY"
+            f"{bad}; write SECTION.KEY ({', '.join(SECTIONS)}), disturbance.INDEX.KEY, "
+            "cases.NAME.KEY, sensing.STAGE.KEY or actuation.STAGE.KEY"
         )
     if key not in table:
         raise ConfigError(
