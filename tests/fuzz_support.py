@@ -713,6 +713,7 @@ SIMULATION_KEYS: dict[str, Kind] = {
     "path": ("enum", ("python",)),  # auto/compiled would compile numba kernels (tens of s)
     "state_bound": "pos",
     "torque_limit": "tlimit",
+    "observer_torque": ("enum", ("applied", "commanded")),
 }
 NOISE_KEYS: dict[str, Kind] = {
     "position_std": "nonneg_vec",

@@ -779,3 +779,46 @@ def test_check_component_closes_the_loop_around_a_stage(monkeypatch) -> None:  #
         ((), (rate,), "compiled"),
         ((), (rate,), "python"),
     ]
+
+
+# --- which torque the observer is fed -------------------------------------------------------
+
+
+@pytest.mark.parametrize("fed", ["applied", "commanded"])
+def test_the_observer_is_fed_the_applied_or_the_commanded_torque(fed) -> None:  # type: ignore[no-untyped-def]
+    """The rod under a constant τ_d = c, a law commanding 0 and the momentum observer
+    (K_O = ω, forward Euler), behind a command delay longer than the run: the plant only
+    ever receives the first command, τ_0 = 0 − τ̂_0 = 0, while the controller commands
+    τ_k = −τ̂_k. Fed the applied torque (0), the residual is the observer's step response,
+    r_k = c (1 − (1 − ωT)^k); fed the commanded one, the observer reads τ_k − 0 = −r_k as a
+    torque the plant did not get, so p − p̂ gains T c every period and r_k = ω T c k."""
+    from ndob.observers import MomentumObserver
+    from ndob.sensing import CommandDelay
+
+    c, omega, steps = 0.4, 30.0, 200
+    plant = RigidBodyPlant(ROD, ndob.disturbances.ConstantTorque((c,)), step=2.5e-4)
+    controller = DisturbanceCompensated(ProbeLaw(ROD, QD), MomentumObserver.create(ROD, omega))
+    settings = SimulationSettings(
+        duration=steps * T,
+        control_period=T,
+        actuation=(CommandDelay(steps + 10),),
+        observer_torque=fed,
+    )
+    result = ndob.simulate(plant, controller, Sinusoid.create([0.0], 1.0), settings)  # type: ignore[arg-type]
+    assert result.metadata["observer_torque"] == fed
+    np.testing.assert_array_equal(result.tau, 0.0)  # the delayed first command
+    k = np.arange(steps + 1)
+    expected = c * (1 - (1 - omega * T) ** k) if fed == "applied" else omega * T * c * k
+    np.testing.assert_allclose(result.tau_hat[:, 0], expected, rtol=1e-9, atol=1e-12)
+
+
+def test_observer_torque_is_checked_by_name(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ConfigError, match="observer_torque must be one of applied, commanded"):
+        SimulationSettings(observer_torque="measured")
+    text = bundled_scenario("paper_scara").read_text().replace(
+        'observer_torque = "applied"', 'observer_torque = "measured"'
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=r"s\.toml \[simulation\]: observer_torque"):
+        load_scenario(path)

@@ -16,6 +16,7 @@ the loop's structure, `ndob.engine.spec.Structure.slots`), then the components' 
 | `H_NR`         | random numbers per control instant (all stages)                   |
 | `H_NWS`        | workspace floats (all components)                                 |
 | `H_EXACT`      | 1 when the controller's model equals the plant's                  |
+| `H_OBS_COMMANDED` | 1 when the observer is fed the commanded torque (before the command stages), 0 the applied one |
 
 A descriptor: float offset and length, int offset and length, workspace offset and
 length, state offset and length (in its role's state array), randoms offset and length.
@@ -39,7 +40,8 @@ H_NXS = 8
 H_NR = 9
 H_NWS = 10
 H_EXACT = 11
-HEADER = 12
+H_OBS_COMMANDED = 12
+HEADER = 13
 
 S_PERIOD = 0
 S_STEP = 1
@@ -66,7 +68,8 @@ V_DIST = 4  # τ_d at the current RK4 stage
 V_BIAS = 5  # the plant's C q̇ + G at the current stage
 V_T1 = 6  # scratch
 V_T2 = 7
-N_V = 8
+V_TCMD = 8  # the torque commanded at t_k (law − τ̂_d), before the command stages
+N_V = 9
 
 # Rows of the recorded series (same order as `ndob.results.SERIES`).
 RECORDED = ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")

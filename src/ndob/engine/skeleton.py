@@ -15,8 +15,9 @@ At every control instant t_k = k T (k = 0..N):
    observer starts; τ̂_d ← observer estimate; τ ← law − τ̂_d through the command stages;
 3. τ_d is recorded: the plant's disturbance at its true state, or, when the controller's
    model differs from the plant's, M̂(q) q̈ + Ĉ q̇ + Ĝ − τ with q̈ the plant's acceleration;
-4. the observer updates with τ; the plant x = (q, q̇, z) is integrated over [t_k, t_k + T]
-   with τ held, by classical RK4 with ⌈span / h − 10⁻⁹⌉ equal steps on each piece between
+4. the observer updates with τ (the applied torque, after the command stages; with
+   `settings.observer_torque = "commanded"`, the one commanded before them); the plant
+   x = (q, q̇, z) is integrated over [t_k, t_k + T] with τ held, by classical RK4 with ⌈span / h − 10⁻⁹⌉ equal steps on each piece between
    breakpoints, stage times clamped to b − 10⁻¹² max(1, |b|) (the left limit of the terms
    that switch at b). The states of terms with a `step` kernel are held through the
    stages and advanced by `step` for h/2 before and after each RK4 step (Strang
@@ -39,6 +40,7 @@ from ndob.engine.layout import (
     BAD_Q,
     BAD_STATE,
     H_EXACT,
+    H_OBS_COMMANDED,
     H_FBREAK,
     H_FSET,
     H_MIN_STRETCH,
@@ -63,6 +65,7 @@ from ndob.engine.layout import (
     V_T2,
     V_TAU,
     V_TAUD,
+    V_TCMD,
 )
 
 
@@ -164,6 +167,7 @@ def control_instant(F, I, P, B, k, R, X, XO, XS, REF):  # type: ignore[no-untype
     law_torque(P, t, SL, ML, V[V_TAU])
     for j in range(n):
         V[V_TAU, j] = V[V_TAU, j] - V[V_HAT, j]
+        V[V_TCMD, j] = V[V_TAU, j]
     command(P, I, k, t, period, XS, R, V[V_TAU])
     nz = I[H_NZ]
     if I[H_EXACT] == 1:
@@ -243,7 +247,8 @@ def finish_instant(F, I, P, B, S, k, X, XO):  # type: ignore[no-untyped-def]
     n = N
     fset = I[H_FSET]
     period = F[fset + S_PERIOD]
-    obs_update(P, k * period, period, SO, MO, V[V_TAU], XO)
+    fed = V[V_TCMD] if I[H_OBS_COMMANDED] == 1 else V[V_TAU]  # settings.observer_torque
+    obs_update(P, k * period, period, SO, MO, fed, XO)
     advance_plant(F, I, P, V, k, X, S, M, wbuf)
     bound = F[fset + S_BOUND]
     for j in range(2 * n):  # q then q̇, in joint order

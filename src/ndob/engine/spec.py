@@ -335,6 +335,7 @@ def pack_loop(
         L.H_NR: offsets["randoms"],
         L.H_NWS: arrays.workspace,
         L.H_EXACT: int(same_model(model, law_model)),
+        L.H_OBS_COMMANDED: int(settings.observer_torque == "commanded"),
     }
     for slot_index, value in header.items():
         arrays.ints[slot_index] = int(value)

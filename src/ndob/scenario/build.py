@@ -207,6 +207,7 @@ def build_case(scenario: dict[str, Any], name: str) -> Case:
             state_bound=sim["state_bound"],
             sensing=sensing,
             actuation=actuation,
+            observer_torque=sim["observer_torque"],
         )
         check_run_size(settings, n, plant.step if isinstance(plant, RigidBodyPlant) else None)
     return Case(name, plant, controller, reference, settings, sim["mode"], sim["path"])

@@ -53,6 +53,7 @@ SIMULATION: Spec = {
     "path": choice("auto", "python", "compiled"),
     "state_bound": positive(1e4),
     "torque_limit": vector([], low=0.0, strict=True, empty_ok=True),
+    "observer_torque": choice("applied", "commanded"),
 }
 NOISE: Spec = {
     "position_std": vector(0.0, low=0.0),

@@ -136,6 +136,7 @@ def assemble(
         "torque_limit": settings.torque_limit,
         "sensing": [_stage_record(s) for s in settings.sensing],
         "actuation": [_stage_record(s) for s in settings.actuation],
+        "observer_torque": settings.observer_torque,
         "mode": "sampled",
         **metadata,
     }

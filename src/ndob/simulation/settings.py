@@ -19,6 +19,9 @@ from ndob._validate import require_positive
 from ndob.contracts import CommandStage, SensorStage
 from ndob.errors import ConfigError
 
+#: What `SimulationSettings.observer_torque` may be.
+OBSERVER_TORQUES = ("applied", "commanded")
+
 #: A plant step this much finer than the control period is a typo, not a study.
 MAX_PLANT_STEPS_PER_PERIOD = 100_000
 #: Above this many plant steps a run takes hours even compiled.
@@ -149,6 +152,11 @@ class SimulationSettings:
       delay, packet loss, ...) besides the saturation. Both are chained in the documented
       order of `ndob.sensing.stages_of`, whatever order they are given in; empty (the
       default), the loop is exactly what it was without them.
+    - `observer_torque`: the τ the observer's update is fed. "applied" (default): the torque
+      the plant receives, after the command stages (a robot with joint torque sensing, or
+      an ideal drive); "commanded": law − τ̂_d before them, what a controller without torque
+      sensing knows (the stages' filtering, limits, delay and losses then show in τ̂_d).
+      The same with no command stages.
     """
 
     duration: float = 20.0
@@ -158,6 +166,7 @@ class SimulationSettings:
     state_bound: float = 1e4
     sensing: tuple[Any, ...] = ()
     actuation: tuple[Any, ...] = ()
+    observer_torque: str = "applied"
 
     def __post_init__(self) -> None:
         require_positive(self.duration, "duration")
@@ -170,6 +179,11 @@ class SimulationSettings:
         object.__setattr__(self, "torque_limit", _limit(self.torque_limit))
         object.__setattr__(self, "sensing", _stages(self.sensing, "sensing", SensorStage))
         object.__setattr__(self, "actuation", _stages(self.actuation, "actuation", CommandStage))
+        if self.observer_torque not in OBSERVER_TORQUES:
+            raise ConfigError(
+                f"observer_torque must be one of {', '.join(OBSERVER_TORQUES)}, got "
+                f"{self.observer_torque!r:.80}"
+            )
         steps = self.duration / self.control_period
         if not math.isfinite(steps) or steps > MAX_RECORD_BYTES:
             raise ConfigError(
