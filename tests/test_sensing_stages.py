@@ -815,8 +815,10 @@ def test_the_observer_is_fed_the_applied_or_the_commanded_torque(fed) -> None:  
 def test_observer_torque_is_checked_by_name(tmp_path) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(ConfigError, match="observer_torque must be one of applied, commanded"):
         SimulationSettings(observer_torque="measured")
-    text = bundled_scenario("paper_scara").read_text().replace(
-        'observer_torque = "applied"', 'observer_torque = "measured"'
+    text = (
+        bundled_scenario("paper_scara")
+        .read_text()
+        .replace('observer_torque = "applied"', 'observer_torque = "measured"')
     )
     path = tmp_path / "s.toml"
     path.write_text(text)
