@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -123,3 +125,31 @@ def require_nonnegative(value: float, name: str) -> float:
     if v < 0:
         raise ConfigError(f"{name} must be a finite number ≥ 0, got {value!r}")
     return v
+
+
+def per_joint_values(value: Any, name: str, positive: bool = False) -> float | tuple[float, ...]:
+    """A finite number ≥ 0 (> 0 with `positive`), or a flat list of them, for each joint."""
+    if isinstance(value, bool | str) or value is None:
+        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}") from None
+    if arr.ndim > 1 or arr.size == 0:
+        raise ConfigError(f"{name} must be a number or a flat list of numbers, got {value!r}")
+    bad = np.any(arr <= 0) if positive else np.any(arr < 0)
+    if not np.all(np.isfinite(arr)) or bad:
+        raise ConfigError(f"{name} must be finite and {'>' if positive else '≥'} 0, got {value!r}")
+    return float(arr) if arr.ndim == 0 else tuple(float(x) for x in arr)
+
+
+def finite_vector(value: object, name: str) -> tuple[float, ...]:
+    """A finite per-joint vector as a tuple (a scalar is one entry, broadcast like numpy),
+    or a `ConfigError` naming `name`."""
+    try:
+        arr = np.atleast_1d(numeric_array(value, name))
+    except ShapeError as exc:
+        raise ConfigError(str(exc)) from None
+    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name} must be a finite number or a flat list of them, got {value!r}")
+    return tuple(float(x) for x in arr)

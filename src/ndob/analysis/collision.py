@@ -52,20 +52,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ndob._validate import FloatArray, numeric_array
+from ndob._validate import FloatArray, finite_vector, numeric_array
 from ndob.errors import ConfigError, ShapeError
 
 STATISTICS = ("joint", "norm")
-
-
-def _floats(value: object, name: str) -> tuple[float, ...]:
-    try:
-        arr = np.atleast_1d(numeric_array(value, name))
-    except ShapeError as exc:
-        raise ConfigError(str(exc)) from None
-    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{name} must be a finite number or a flat list of them, got {value!r}")
-    return tuple(float(x) for x in arr)
 
 
 @dataclass(frozen=True)
@@ -102,7 +92,7 @@ class Detector:
             raise ConfigError(
                 f"detector statistic must be one of {', '.join(STATISTICS)}, got {self.statistic!r}"
             )
-        theta = _floats(self.threshold, "detection threshold")
+        theta = finite_vector(self.threshold, "detection threshold")
         if any(x <= 0.0 for x in theta):
             raise ConfigError(f"detection threshold must be > 0, got {list(theta)}")
         if self.statistic == "norm" and len(theta) != 1:
@@ -113,7 +103,7 @@ class Detector:
         if self.weights is not None:
             if self.statistic != "norm":
                 raise ConfigError("detection weights apply to the norm statistic only")
-            w = _floats(self.weights, "detection weights")
+            w = finite_vector(self.weights, "detection weights")
             if any(x < 0.0 for x in w) or not any(x > 0.0 for x in w):
                 raise ConfigError(f"detection weights must be ≥ 0, not all 0, got {list(w)}")
             object.__setattr__(self, "weights", w[0] if len(w) == 1 else w)

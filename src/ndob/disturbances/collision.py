@@ -36,6 +36,7 @@ import numpy as np
 from ndob._validate import FloatArray, numeric_array, real
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
+from ndob.disturbances.wrench import schedule_wrench
 from ndob.errors import ConfigError, ShapeError
 from ndob.registry import BuildContext, Kind
 from ndob.scenario import fields as F
@@ -149,19 +150,11 @@ class Collision(Disturbance):
 
     def wrench(self, t: float) -> FloatArray:
         """w(t), right-continuous at the onsets and ends."""
-        p = self.__dict__.get("_schedule")
-        if p is None:
-            p = self.__dict__["_schedule"] = self.pack(0)
-        w = np.zeros(6)
-        _k.wrench_schedule(p.floats, p.ints, np.zeros(1), float(t), _NONE, _NONE, _NONE, w)
-        return w
+        return schedule_wrench(self, t)
 
     def breakpoints(self, t_end: float) -> tuple[float, ...]:
         times = sorted({*self.times, *self.ends})
         return tuple(t for t in times if 0.0 < t < t_end)
-
-
-_NONE = np.zeros(0)
 
 
 def _build(spec: Any, ctx: BuildContext) -> Collision:

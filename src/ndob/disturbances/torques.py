@@ -7,24 +7,13 @@ from typing import Any
 
 import numpy as np
 
-from ndob._validate import numeric_array, real
+from ndob._validate import finite_vector, real
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
 from ndob.disturbances.base import per_joint
-from ndob.errors import ConfigError, ShapeError
+from ndob.errors import ConfigError
 from ndob.registry import Kind
 from ndob.scenario import fields as F
-
-
-def _frozen(value: object, name: str) -> tuple[float, ...]:
-    """A finite per-joint vector (a scalar is one entry, broadcast like numpy)."""
-    try:
-        arr = np.atleast_1d(numeric_array(value, name))
-    except ShapeError as exc:
-        raise ConfigError(str(exc)) from None
-    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{name} must be a finite number or a flat list of them, got {value!r}")
-    return tuple(float(x) for x in arr)
 
 
 def _same_length(name: str, **vectors: tuple[float, ...]) -> None:
@@ -41,7 +30,7 @@ class ConstantTorque(Disturbance):
     value: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "value", _frozen(self.value, "constant torque value"))
+        object.__setattr__(self, "value", finite_vector(self.value, "constant torque value"))
 
     kernels = DisturbanceKernels(output="torque", evaluate=_k.constant)
 
@@ -59,8 +48,8 @@ class StepTorque(Disturbance):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time", real(self.time, "step torque time"))
-        object.__setattr__(self, "before", _frozen(self.before, "step torque before"))
-        object.__setattr__(self, "after", _frozen(self.after, "step torque after"))
+        object.__setattr__(self, "before", finite_vector(self.before, "step torque before"))
+        object.__setattr__(self, "after", finite_vector(self.after, "step torque after"))
         _same_length("step torque", before=self.before, after=self.after)
 
     kernels = DisturbanceKernels(output="torque", evaluate=_k.step)
@@ -86,7 +75,7 @@ class RampTorque(Disturbance):
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", real(self.start, "ramp torque start"))
         object.__setattr__(self, "stop", real(self.stop, "ramp torque stop"))
-        object.__setattr__(self, "slope", _frozen(self.slope, "ramp torque slope"))
+        object.__setattr__(self, "slope", finite_vector(self.slope, "ramp torque slope"))
         if self.stop < self.start:
             raise ConfigError(
                 f"ramp torque stop ({self.stop:g}) must not be before start ({self.start:g})"
@@ -114,7 +103,7 @@ class SinusoidalTorque(Disturbance):
     def __post_init__(self) -> None:
         for name in ("amplitude", "frequency", "phase", "offset"):
             object.__setattr__(
-                self, name, _frozen(getattr(self, name), f"sinusoidal torque {name}")
+                self, name, finite_vector(getattr(self, name), f"sinusoidal torque {name}")
             )
         _same_length(
             "sinusoidal torque",

@@ -119,12 +119,7 @@ class EndEffectorWrench(Disturbance):
 
     def wrench(self, t: float) -> FloatArray:
         """w(t), right-continuous at the switch times."""
-        p = self.__dict__.get("_schedule")
-        if p is None:
-            p = self.__dict__["_schedule"] = self.pack(0)
-        w = np.zeros(6)
-        _k.wrench_schedule(p.floats, p.ints, np.zeros(1), float(t), _NONE, _NONE, _NONE, w)
-        return w
+        return schedule_wrench(self, t)
 
     def breakpoints(self, t_end: float) -> tuple[float, ...]:
         return tuple(t for t in self.times[1:] if t < t_end)
@@ -171,3 +166,14 @@ WRENCH = Kind(
     neutral=_neutral,
     summary="a piecewise-constant wrench (force, moment) at a frame of the plant, mapped by Jᵀ",
 )
+
+
+def schedule_wrench(term: Any, t: float) -> FloatArray:
+    """w(t) of a term whose `pack` is a wrench schedule (`EndEffectorWrench`, `Collision`),
+    by its `wrench_schedule` kernel (the schedule packed once, kept on the term)."""
+    p = term.__dict__.get("_schedule")
+    if p is None:
+        p = term.__dict__["_schedule"] = term.pack(0)
+    w = np.zeros(6)
+    _k.wrench_schedule(p.floats, p.ints, np.zeros(1), float(t), _NONE, _NONE, _NONE, w)
+    return w

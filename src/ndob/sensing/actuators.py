@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ndob._validate import real
+from ndob._validate import per_joint_values, real
 from ndob.contracts import CommandKernels, CommandStage, Packed
 from ndob.disturbances.base import per_joint
 from ndob.errors import ConfigError
@@ -25,7 +25,6 @@ from ndob.sensing import kernels as _k
 from ndob.sensing.sensors import (
     MAX_DELAY,
     loss_threshold,
-    per_joint_values,
     probability,
     seed_of,
     whole,

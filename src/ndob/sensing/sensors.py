@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ndob._validate import real
+from ndob._validate import per_joint_values, real
 from ndob.contracts import Packed, SensorKernels, SensorStage
 from ndob.disturbances.base import per_joint
 from ndob.errors import ConfigError
@@ -30,22 +30,6 @@ LOSS_BOUND = 40.0
 METHODS = {"backward_difference": 0, "low_pass": 1, "savitzky_golay": 2, "alpha_beta": 3}
 MAX_WINDOW = 1000
 MAX_DELAY = 100_000
-
-
-def per_joint_values(value: Any, name: str, positive: bool = False) -> float | tuple[float, ...]:
-    """A finite number ≥ 0 (> 0 with `positive`), or a flat list of them, for each joint."""
-    if isinstance(value, bool | str) or value is None:
-        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}") from None
-    if arr.ndim > 1 or arr.size == 0:
-        raise ConfigError(f"{name} must be a number or a flat list of numbers, got {value!r}")
-    bad = np.any(arr <= 0) if positive else np.any(arr < 0)
-    if not np.all(np.isfinite(arr)) or bad:
-        raise ConfigError(f"{name} must be finite and {'>' if positive else '≥'} 0, got {value!r}")
-    return float(arr) if arr.ndim == 0 else tuple(float(x) for x in arr)
 
 
 def whole(value: Any, name: str, low: int = 0, high: int | None = None) -> int:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ndob._validate import require_positive
+from ndob._validate import per_joint_values, require_positive
 from ndob.contracts import CommandStage, SensorStage
 from ndob.errors import ConfigError
 
@@ -32,17 +32,7 @@ MAX_RECORD_BYTES = 4 * 2**30
 
 def _std(value: object, name: str) -> float | tuple[float, ...]:
     """A non-negative finite standard deviation, scalar or per joint."""
-    if isinstance(value, bool) or isinstance(value, str):
-        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a number or a list of numbers, got {value!r}") from None
-    if arr.ndim > 1 or arr.size == 0:
-        raise ConfigError(f"{name} must be a number or a flat list of numbers, got {value!r}")
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ConfigError(f"{name} must be finite and ≥ 0, got {value!r}")
-    return float(arr) if arr.ndim == 0 else tuple(float(x) for x in arr)
+    return per_joint_values(value, name)
 
 
 def _seed(value: object) -> int:
