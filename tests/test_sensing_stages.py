@@ -280,6 +280,39 @@ def test_alpha_beta_frequency_response_on_a_sinusoid():
     )  # fmt: skip
 
 
+@pytest.mark.parametrize(
+    ("sigma_a", "sigma_q", "period"),
+    [(10.0, 1e-4, 1e-3), (1000.0, 2 * math.pi / 2**18 / math.sqrt(12), 1e-3), (0.5, 0.01, 0.01)],
+)
+def test_kalman_tracker_gains_are_the_riccati_equations(sigma_a, sigma_q, period) -> None:  # type: ignore[no-untyped-def]
+    """Kalata's closed form against scipy's discrete algebraic Riccati equation for
+    x = (q, q̇), F = [[1, T], [0, 1]], Q = G Gᵀ σ_a², G = (T²/2, T), H = (1, 0), R = σ_q²:
+    the steady-state gain is (α, β/T)."""
+    from scipy.linalg import solve_discrete_are
+
+    f = np.array([[1.0, period], [0.0, 1.0]])
+    g = np.array([[period**2 / 2], [period]])
+    h = np.array([[1.0, 0.0]])
+    p = solve_discrete_are(f.T, h.T, g @ g.T * sigma_a**2, np.array([[sigma_q**2]]))
+    gain = (p @ h.T / (h @ p @ h.T + sigma_q**2)).ravel()
+    est = VelocityEstimator("kalman", acceleration_std=sigma_a, position_std=sigma_q)
+    alpha, beta = est.tracker_gains(period)
+    assert alpha == pytest.approx(gain[0], rel=1e-9)
+    assert beta == pytest.approx(gain[1] * period, rel=1e-9)
+
+
+def test_kalman_tracker_runs_the_alpha_beta_recursion_with_its_gains() -> None:
+    """In the loop, method "kalman" is the α-β tracker with the Riccati gains at T: on the
+    sinusoid its output equals that of "alpha_beta" given the same (α, β)."""
+    est = VelocityEstimator("kalman", acceleration_std=200.0, position_std=1e-4)
+    alpha, beta = est.tracker_gains(T)
+    v, _ = sensed(DQ, velocity=est, motion="sine")
+    same, _ = sensed(
+        DQ, velocity=VelocityEstimator("alpha_beta", alpha=alpha, beta=beta), motion="sine"
+    )
+    np.testing.assert_allclose(v, same, rtol=0, atol=1e-12)
+
+
 # --- delay and loss ---------------------------------------------------------------------------
 
 
@@ -610,7 +643,10 @@ enabled = false
     ("text", "match"),
     [
         ("[sensing.encoders]\n", r"s\.toml \[sensing\]: sensor kind 'encoders' is not one of"),
-        ("[sensing.velocity]\nmethod = 'kalman'\n", r"s\.toml \[sensing\.velocity\]: method"),
+        (
+            "[sensing.velocity]\nmethod = 'kalman_smoother'\n",
+            r"s\.toml \[sensing\.velocity\]: method",
+        ),
         ("[actuation.delay]\nsamples = -1\n", r"s\.toml \[actuation\.delay\]: 'samples'"),
         ("[actuation.low_pass]\ncutof = 5.0\n", r"\[actuation\.low_pass\]: unknown key 'cutof'"),
         ("[actuation]\npreset = 'ur5'\n", r"s\.toml \[actuation\]: preset 'ur5' is not one of"),

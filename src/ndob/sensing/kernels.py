@@ -108,11 +108,10 @@ def savitzky_golay(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def
 
 
 @kernel
-def alpha_beta(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+def alpha_beta_step(alpha, beta, k, dt, x, q, dq):  # type: ignore[no-untyped-def]
     """α-β tracker: p = x̂ + T v̂, r = q − p, x̂ ← p + α r, v̂ ← v̂ + (β / T) r; q̇ ← v̂.
-    f[1] = α, f[2] = β; x = (x̂ (n), v̂ (n)); at k = 0, x̂ = q_0 and v̂ = 0."""
+    x = (x̂ (n), v̂ (n)); at k = 0, x̂ = q_0 and v̂ = 0."""
     n = q.shape[0]
-    alpha, beta = f[1], f[2]
     for j in range(n):
         if k == 0:
             x[j] = q[j]
@@ -125,9 +124,39 @@ def alpha_beta(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def alpha_beta(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+    """The α-β tracker with f[1] = α, f[2] = β (`alpha_beta_step`)."""
+    alpha_beta_step(f[1], f[2], k, dt, x, q, dq)
+
+
+@kernel
+def kalata_gains(index):  # type: ignore[no-untyped-def]
+    """(α, β) of the steady-state Kalman filter of a constant-velocity track with piecewise-
+    constant white acceleration, from the tracking index Λ = σ_a T² / σ_q (Kalata 1984):
+    α = −(Λ² + 8Λ − (Λ + 4) √(Λ² + 8Λ)) / 8,  β = (Λ² + 4Λ − Λ √(Λ² + 8Λ)) / 4."""
+    root = math.sqrt(index * index + 8.0 * index)
+    alpha = -(index * index + 8.0 * index - (index + 4.0) * root) / 8.0
+    beta = (index * index + 4.0 * index - index * root) / 4.0
+    return alpha, beta
+
+
+@kernel
+def kalman_tracker(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
+    """The α-β tracker with the steady-state Kalman gains (`kalata_gains`) of σ_a = f[3]
+    (the standard deviation of the acceleration, held over each period) and σ_q = f[4] (of
+    the position measurement), computed at k = 0 into x[2n], x[2n + 1] (they need T)."""
+    n = q.shape[0]
+    if k == 0:
+        alpha, beta = kalata_gains(f[3] * dt * dt / f[4])
+        x[2 * n] = alpha
+        x[2 * n + 1] = beta
+    alpha_beta_step(x[2 * n], x[2 * n + 1], k, dt, x, q, dq)
+
+
+@kernel
 def velocity_estimate(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-untyped-def]
     """q̇ ← an estimate from the positions: i[0] = 0 backward difference, 1 low-pass,
-    2 Savitzky–Golay, 3 α-β (the kernels above)."""
+    2 Savitzky–Golay, 3 α-β, 4 the Kalman tracker (the kernels above)."""
     method = i[0]
     if method == 0:
         backward_difference(f, i, ws, k, t, dt, x, q, dq)
@@ -135,8 +164,10 @@ def velocity_estimate(f, i, ws, k, t, dt, x, rnd, q, dq):  # type: ignore[no-unt
         low_pass_velocity(f, i, ws, k, t, dt, x, q, dq)
     elif method == 2:
         savitzky_golay(f, i, ws, k, t, dt, x, q, dq)
-    else:
+    elif method == 3:
         alpha_beta(f, i, ws, k, t, dt, x, q, dq)
+    else:
+        kalman_tracker(f, i, ws, k, t, dt, x, q, dq)
 
 
 @kernel

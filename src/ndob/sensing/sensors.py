@@ -27,7 +27,15 @@ from ndob.sensing import kernels as _k
 #: Φ⁻¹(p) is clipped to ±LOSS_BOUND: Φ(−40) ≈ 4e-350, below any double a draw can take.
 LOSS_BOUND = 40.0
 #: Velocity estimators by scenario name, with the kernel's method code.
-METHODS = {"backward_difference": 0, "low_pass": 1, "savitzky_golay": 2, "alpha_beta": 3}
+METHODS = {
+    "backward_difference": 0,
+    "low_pass": 1,
+    "savitzky_golay": 2,
+    "alpha_beta": 3,
+    "kalman": 4,
+}
+#: σ_q default of the Kalman tracker: the quantisation noise r/√12 of a 2¹⁸-count encoder.
+QUANTISATION_STD_18_BIT = 2 * math.pi / 2**18 / math.sqrt(12.0)
 MAX_WINDOW = 1000
 MAX_DELAY = 100_000
 
@@ -118,7 +126,12 @@ class VelocityEstimator(SensorStage):
       exact for polynomials of degree ≤ `order`;
     - "alpha_beta": the α-β tracker (Kalata, IEEE Trans. AES 20, 1984): p = x̂ + T v̂,
       r = q − p, x̂ ← p + α r, v̂ ← v̂ + (β/T) r, q̇ = v̂; stable for 0 < α < 2,
-      0 < β < 4 − 2α.
+      0 < β < 4 − 2α;
+    - "kalman": the same tracker with the steady-state gains of a Kalman filter on the
+      constant-velocity model with piecewise-constant white acceleration of standard
+      deviation `acceleration_std` σ_a and position noise `position_std` σ_q: α, β from the
+      tracking index Λ = σ_a T² / σ_q (Kalata 1984; equal to the gains of the discrete
+      algebraic Riccati equation, which the tests check with scipy).
 
     Before the first sample the position is taken to have rested at q_0 (so every method
     gives q̇_0 = 0).
@@ -130,6 +143,8 @@ class VelocityEstimator(SensorStage):
     order: int = 2
     alpha: float = 0.5
     beta: float = 0.1
+    acceleration_std: float = 10.0
+    position_std: float = QUANTISATION_STD_18_BIT
 
     kernels = SensorKernels(_k.velocity_estimate)
     chain_rank: ClassVar[int] = 20
@@ -158,6 +173,11 @@ class VelocityEstimator(SensorStage):
             )
         object.__setattr__(self, "alpha", a)
         object.__setattr__(self, "beta", b)
+        for name in ("acceleration_std", "position_std"):
+            value = real(getattr(self, name), name)
+            if value <= 0:
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
 
     def weights(self) -> np.ndarray:
         """w_m, m = 0..window−1 (newest first): slope per sample of the least-squares fit."""
@@ -174,8 +194,20 @@ class VelocityEstimator(SensorStage):
                 np.array([code, self.window]),
                 state=self.window * n,
             )
+        if code == 4:
+            floats = np.array([*head, self.acceleration_std, self.position_std])
+            return Packed(floats, np.array([code, 1]), state=2 * n + 2)
         state = {0: n, 1: 2 * n + 1, 3: 2 * n}[code]
         return Packed(np.array(head), np.array([code, 1]), state=state)
+
+    def tracker_gains(self, period: float) -> tuple[float, float]:
+        """(α, β) the tracker runs with at control period T: its own for "alpha_beta", the
+        steady-state Kalman gains (`kernels.kalata_gains`) for "kalman"."""
+        if self.method == "kalman":
+            index = self.acceleration_std * period * period / self.position_std
+            alpha, beta = _k.kalata_gains(index)
+            return float(alpha), float(beta)
+        return self.alpha, self.beta
 
 
 @dataclass(frozen=True)
@@ -240,13 +272,22 @@ VELOCITY = Kind(
         "order": F.integer(2, low=1, high=10),
         "alpha": F.positive(0.5),
         "beta": F.positive(0.1),
+        "acceleration_std": F.positive(10.0),
+        "position_std": F.positive(QUANTISATION_STD_18_BIT),
     },
     build=lambda spec, ctx: VelocityEstimator(
-        spec["method"], spec["cutoff"], spec["window"], spec["order"], spec["alpha"], spec["beta"]
-    ),
+        spec["method"],
+        spec["cutoff"],
+        spec["window"],
+        spec["order"],
+        spec["alpha"],
+        spec["beta"],
+        spec["acceleration_std"],
+        spec["position_std"],
+    ),  # fmt: skip
     example=lambda model: VelocityEstimator("savitzky_golay", window=5, order=2),
     summary="q̇ estimated from q: backward_difference, low_pass (cutoff Hz), savitzky_golay "
-    "(window, order), alpha_beta",
+    "(window, order), alpha_beta, kalman (acceleration_std, position_std)",
 )
 SENSOR_DELAY = Kind(
     role="sensor",
