@@ -261,6 +261,17 @@ ENCODER = Kind(
     example=lambda model: EncoderQuantisation.from_counts(model, 2**12, 1e-4),
     summary="encoder quantisation: counts per revolution (revolute), resolution in m (prismatic)",
 )
+#: The velocity kind's keys, in the order of `VelocityEstimator`'s fields.
+VELOCITY_KEYS = (
+    "method",
+    "cutoff",
+    "window",
+    "order",
+    "alpha",
+    "beta",
+    "acceleration_std",
+    "position_std",
+)
 VELOCITY = Kind(
     role="sensor",
     name="velocity",
@@ -275,16 +286,7 @@ VELOCITY = Kind(
         "acceleration_std": F.positive(10.0),
         "position_std": F.positive(QUANTISATION_STD_18_BIT),
     },
-    build=lambda spec, ctx: VelocityEstimator(
-        spec["method"],
-        spec["cutoff"],
-        spec["window"],
-        spec["order"],
-        spec["alpha"],
-        spec["beta"],
-        spec["acceleration_std"],
-        spec["position_std"],
-    ),  # fmt: skip
+    build=lambda spec, ctx: VelocityEstimator(*(spec[k] for k in VELOCITY_KEYS)),
     example=lambda model: VelocityEstimator("savitzky_golay", window=5, order=2),
     summary="q̇ estimated from q: backward_difference, low_pass (cutoff Hz), savitzky_golay "
     "(window, order), alpha_beta, kalman (acceleration_std, position_std)",
