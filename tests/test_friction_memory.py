@@ -512,3 +512,20 @@ def test_the_check_uses_the_lightest_mode_of_a_coupled_arm() -> None:
     LuGreFriction(bristle_stiffness=(1e4,), bristle_damping=(15.0,), viscous=(0.1,)).check_plant(
         panda, 2.5e-4, q0
     )
+
+
+def test_lugre_matching_a_stribeck_term_has_its_curve_at_steady_state() -> None:
+    """`LuGreFriction.matching(curve, σ₀, σ₁)` slides with the friction of `curve`'s eq. (18)
+    (the paper's SCARA defaults) once z has settled, against eq. (18) written here."""
+    from ndob.models import Scara
+
+    curve = StribeckFriction()
+    lugre = LuGreFriction.matching(curve, bristle_stiffness=1e4, bristle_damping=20.0)
+    v = np.array([0.05, -0.3, 1.0, -2.0])
+    settled = lugre.advance(np.zeros(4), v, 10.0)
+    expected = stribeck_curve(
+        v, np.array(curve.coulomb), np.array(curve.static), np.array(curve.viscous),
+        np.array(curve.stribeck_velocity),
+    )  # fmt: skip
+    np.testing.assert_allclose(lugre.friction_torque(v, settled), expected, rtol=1e-12)
+    np.testing.assert_allclose(-curve.torque(0.0, np.zeros(4), v, Scara()), expected, rtol=1e-12)

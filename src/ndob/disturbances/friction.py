@@ -308,6 +308,21 @@ class LuGreFriction(_Bristles):
     static: tuple[float, ...] = (LUGRE_TABLE_I["static"],)
     stribeck_velocity: tuple[float, ...] = (LUGRE_TABLE_I["stribeck_velocity"],)
 
+    @classmethod
+    def matching(
+        cls, curve: StribeckFriction, bristle_stiffness: Any, bristle_damping: Any
+    ) -> LuGreFriction:
+        """The LuGre term whose steady-state friction is `curve`'s eq. (18) (F_c, F_s, v_s
+        and σ₂ = F_v), with the given presliding stiffness σ₀ and damping σ₁."""
+        return cls(
+            bristle_stiffness=bristle_stiffness,
+            bristle_damping=bristle_damping,
+            viscous=curve.viscous,
+            coulomb=curve.coulomb,
+            static=curve.static,
+            stribeck_velocity=curve.stribeck_velocity,
+        )
+
     def __post_init__(self) -> None:
         checked = {k: _nonneg(getattr(self, k), k) for k in _LUGRE_NAMES}
         _per_joint_lengths("LuGre friction", checked)
