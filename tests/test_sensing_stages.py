@@ -793,7 +793,7 @@ def test_check_component_closes_the_loop_around_a_stage(monkeypatch) -> None:  #
     """`check_component(loop=True)` puts a sensing or command stage in its short loop (and
     runs it compiled and interpreted)."""
     import ndob.simulation.run as run
-    from ndob.engine import check_component
+    from ndob.engine.check import check_component
     from ndob.models import Scara
 
     seen = []
