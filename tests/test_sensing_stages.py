@@ -860,3 +860,23 @@ def test_observer_torque_is_checked_by_name(tmp_path) -> None:  # type: ignore[n
     path.write_text(text)
     with pytest.raises(ConfigError, match=r"s\.toml \[simulation\]: observer_torque"):
         load_scenario(path)
+
+
+def test_the_compare_report_and_the_run_record_say_which_stages_ran() -> None:
+    """compare.md's header lists the scenario's stages, what the observer reads and every
+    case's own stages; a run's metadata keeps only the fields its estimator reads."""
+    from ndob.compare.design import parse_design
+    from ndob.compare.report import stage_lines
+    from ndob.simulation.run import _stage_record
+
+    scenario = load_scenario(bundled_scenario("panda_realistic"))
+    text = "\n".join(stage_lines(scenario, parse_design(scenario)))
+    assert "preset franka\\_panda: low\\_pass (cutoff 100" in text
+    assert "rate\\_limit (rate 1000)" in text and "The observer reads the applied torque" in text
+    scenario = load_scenario(bundled_scenario("paper_encoder"))
+    lines = stage_lines(scenario, parse_design(scenario))
+    assert "- case `ideal`, sensing: none" in lines
+    assert any("`encoder_low_pass`" in line and "cutoff 100" in line for line in lines)
+    record = _stage_record(VelocityEstimator("low_pass", cutoff=50.0))
+    assert record == {"stage": "VelocityEstimator", "method": "low_pass", "cutoff": 50.0}
+    assert _stage_record(SensorDelay(2)) == {"stage": "SensorDelay", "samples": 2}

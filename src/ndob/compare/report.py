@@ -33,6 +33,7 @@ import pandas as pd
 from ndob.compare.design import CompareDesign
 from ndob.compare.metrics import METRICS
 from ndob.errors import NdobError
+from ndob.io.report import md
 
 #: Lower is better for every metric.
 HEADLINE = ("tracking_rms", "estimation_rmse", "estimation_delay", "estimate_std", "control_effort")
@@ -356,6 +357,43 @@ def _save(fig: Any, path: Path, write: Any) -> Path:
     return path
 
 
+def _stages(section: dict[str, Any]) -> str:
+    """The enabled stages of a complete [sensing] or [actuation] section, as text."""
+    from ndob.sensing.sensors import METHOD_KEYS
+
+    parts = []
+    for kind, keys in section.items():
+        if kind == "preset" or not keys.get("enabled", True):
+            continue
+        shown = {k: v for k, v in keys.items() if k != "enabled"}
+        if kind == "velocity":
+            shown = {k: shown[k] for k in ("method", *METHOD_KEYS[shown["method"]])}
+        text = ", ".join(
+            f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in shown.items()
+        )
+        parts.append(f"{kind} ({text})" if text else kind)
+    preset = f"preset {section['preset']}: " if section.get("preset") else ""
+    return preset + ("; ".join(parts) if parts else "none")
+
+
+def stage_lines(scenario: dict[str, Any], design: CompareDesign) -> list[str]:
+    """What the controller measured and what the plant received (docs/sensing.md): the
+    scenario's stages, which torque the observer reads, and every case's own stages."""
+    sim = scenario["simulation"]
+    lines = [
+        f"Sensing: {md(_stages(scenario.get('sensing', {})))}. Actuation: "
+        f"{md(_stages(scenario.get('actuation', {})))}; torque limit "
+        f"{sim['torque_limit'] or 'none'}. The observer reads the "
+        f"{sim.get('observer_torque', 'applied')} torque.",
+    ]
+    for case in design.cases:
+        for side in ("sensing", "actuation"):
+            own = getattr(case, side)
+            if own is not None:
+                lines.append(f"- case `{case.name}`, {side}: {md(_stages(own))}")
+    return [*lines, ""]
+
+
 def write_report(
     out: Path,
     scenario: dict[str, Any],
@@ -387,6 +425,7 @@ def write_report(
         f"{len(table)} runs; mean ± 95 % CI half-width over seeds. Metrics: "
         "`ndob.compare.metrics`.",
         "",
+        *stage_lines(scenario, design),
         f"## Overview (law `{design.methods[0].law}`, noise × {max(design.noise_levels):g})",
         "",
         overview(summary, design),

@@ -34,6 +34,14 @@ METHODS = {
     "alpha_beta": 3,
     "kalman": 4,
 }
+#: The keys each velocity method reads (the others are kept but unused).
+METHOD_KEYS = {
+    "backward_difference": (),
+    "low_pass": ("cutoff",),
+    "savitzky_golay": ("window", "order"),
+    "alpha_beta": ("alpha", "beta"),
+    "kalman": ("acceleration_std", "position_std"),
+}
 #: σ_q default of the Kalman tracker: the quantisation noise r/√12 of a 2¹⁸-count encoder.
 QUANTISATION_STD_18_BIT = 2 * math.pi / 2**18 / math.sqrt(12.0)
 MAX_WINDOW = 1000
@@ -178,6 +186,10 @@ class VelocityEstimator(SensorStage):
             if value <= 0:
                 raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
             object.__setattr__(self, name, value)
+
+    def used_fields(self) -> tuple[str, ...]:
+        """The fields its method reads (`METHOD_KEYS`), for records and reports."""
+        return ("method", *METHOD_KEYS[self.method])
 
     def weights(self) -> np.ndarray:
         """w_m, m = 0..window−1 (newest first): slope per sample of the least-squares fit."""

@@ -91,9 +91,11 @@ def _stage_record(stage: Any) -> dict[str, Any]:
 
     record: dict[str, Any] = {"stage": type(stage).__name__}
     if dataclasses.is_dataclass(stage):
-        for f in dataclasses.fields(stage):
-            value = getattr(stage, f.name)
-            record[f.name] = list(value) if isinstance(value, tuple) else value
+        names = [f.name for f in dataclasses.fields(stage)]
+        used = getattr(stage, "used_fields", None)  # a stage may say which fields it reads
+        for name in used() if used is not None else names:
+            value = getattr(stage, name)
+            record[name] = list(value) if isinstance(value, tuple) else value
     return record
 
 
