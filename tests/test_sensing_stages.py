@@ -550,6 +550,12 @@ def test_settings_and_stages_refuse_bad_arguments_by_name():
         (lambda: VelocityEstimator("savitzky_golay", window=3, order=3), "window"),
         (lambda: VelocityEstimator("alpha_beta", alpha=1.5, beta=1.5), "stability region"),
         (lambda: VelocityEstimator("low_pass", cutoff=0.0), "cutoff"),
+        (
+            lambda: VelocityEstimator("kalman", acceleration_std=0.0),
+            "acceleration_std must be positive",
+        ),
+        (lambda: VelocityEstimator("kalman", position_std=-1e-6), "position_std must be positive"),
+        (lambda: VelocityEstimator("kalman", position_std=math.nan), "position_std"),
         (lambda: SensorDelay(-1), "samples"),
         (lambda: SensorDelay(1.5), "samples"),  # type: ignore[arg-type]
         (lambda: SensorLoss(1.2), "probability"),

@@ -130,10 +130,12 @@ def alpha_beta(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def kalata_gains(index):  # type: ignore[no-untyped-def]
+def kalata_gains(sigma_a, sigma_q, dt):  # type: ignore[no-untyped-def]
     """(α, β) of the steady-state Kalman filter of a constant-velocity track with piecewise-
-    constant white acceleration, from the tracking index Λ = σ_a T² / σ_q (Kalata 1984):
+    constant white acceleration σ_a and position noise σ_q at period T, from the tracking
+    index Λ = σ_a T² / σ_q (Kalata 1984):
     α = −(Λ² + 8Λ − (Λ + 4) √(Λ² + 8Λ)) / 8,  β = (Λ² + 4Λ − Λ √(Λ² + 8Λ)) / 4."""
+    index = sigma_a * dt * dt / sigma_q
     root = math.sqrt(index * index + 8.0 * index)
     alpha = -(index * index + 8.0 * index - (index + 4.0) * root) / 8.0
     beta = (index * index + 4.0 * index - index * root) / 4.0
@@ -147,7 +149,7 @@ def kalman_tracker(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def
     the position measurement), computed at k = 0 into x[2n], x[2n + 1] (they need T)."""
     n = q.shape[0]
     if k == 0:
-        alpha, beta = kalata_gains(f[3] * dt * dt / f[4])
+        alpha, beta = kalata_gains(f[3], f[4], dt)
         x[2 * n] = alpha
         x[2 * n + 1] = beta
     alpha_beta_step(x[2 * n], x[2 * n + 1], k, dt, x, q, dq)

@@ -216,8 +216,7 @@ class VelocityEstimator(SensorStage):
         """(α, β) the tracker runs with at control period T: its own for "alpha_beta", the
         steady-state Kalman gains (`kernels.kalata_gains`) for "kalman"."""
         if self.method == "kalman":
-            index = self.acceleration_std * period * period / self.position_std
-            alpha, beta = _k.kalata_gains(index)
+            alpha, beta = _k.kalata_gains(self.acceleration_std, self.position_std, period)
             return float(alpha), float(beta)
         return self.alpha, self.beta
 
@@ -289,14 +288,14 @@ VELOCITY = Kind(
     name="velocity",
     cls=VelocityEstimator,
     fields={
-        "method": F.choice("backward_difference", *METHODS),
-        "cutoff": F.positive(100.0),
-        "window": F.integer(5, low=2, high=MAX_WINDOW),
-        "order": F.integer(2, low=1, high=10),
-        "alpha": F.positive(0.5),
-        "beta": F.positive(0.1),
-        "acceleration_std": F.positive(10.0),
-        "position_std": F.positive(QUANTISATION_STD_18_BIT),
+        "method": F.choice(VelocityEstimator.method, *METHODS),
+        "cutoff": F.positive(VelocityEstimator.cutoff),
+        "window": F.integer(VelocityEstimator.window, low=2, high=MAX_WINDOW),
+        "order": F.integer(VelocityEstimator.order, low=1, high=10),
+        "alpha": F.positive(VelocityEstimator.alpha),
+        "beta": F.positive(VelocityEstimator.beta),
+        "acceleration_std": F.positive(VelocityEstimator.acceleration_std),
+        "position_std": F.positive(VelocityEstimator.position_std),
     },
     build=lambda spec, ctx: VelocityEstimator(*(spec[k] for k in VELOCITY_KEYS)),
     example=lambda model: VelocityEstimator("savitzky_golay", window=5, order=2),
