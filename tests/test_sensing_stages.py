@@ -886,3 +886,40 @@ def test_the_compare_report_and_the_run_record_say_which_stages_ran() -> None:
     record = _stage_record(VelocityEstimator("low_pass", cutoff=50.0))
     assert record == {"stage": "VelocityEstimator", "method": "low_pass", "cutoff": 50.0}
     assert _stage_record(SensorDelay(2)) == {"stage": "SensorDelay", "samples": 2}
+
+
+def test_a_compare_case_preset_brings_its_stages_not_its_rate_or_limits(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A case's `actuation = { preset = "franka_panda" }` adds the preset's low-pass and
+    rate limit to that case only; the control period and torque limits stay the
+    scenario's (1 ms, none), as `ur_e_series` (2 ms) in another case leaves the period."""
+    from ndob.compare.design import parse_design
+    from ndob.compare.run import build_run
+    from ndob.sensing import CommandLowPass, TorqueRateLimit
+
+    text = (
+        bundled_scenario("paper_encoder")
+        .read_text()
+        .replace(
+            'label = "18-bit encoder, backward-difference velocity"',
+            'label = "18-bit encoder, backward-difference velocity"\nactuation = { preset = "franka_panda" }',
+        )
+        .replace(
+            'label = "the paper\'s sensors (exact q and dq)"',
+            'label = "the paper\'s sensors (exact q and dq)"\nactuation = { preset = "ur_e_series" }',
+        )
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    design = parse_design(scenario)
+    firsts = {s.case: s for s in reversed(design.samples())}
+    built = {
+        name: build_run(scenario, design, s, design.methods[1])[1] for name, s in firsts.items()
+    }
+    low_pass, rate = built["encoder"].settings.actuation
+    assert low_pass == CommandLowPass(100.0)
+    assert isinstance(rate, TorqueRateLimit) and set(np.atleast_1d(rate.rate)) == {1000.0}
+    assert built["ideal"].settings.actuation == ()
+    for case in built.values():
+        assert case.settings.control_period == 1e-3
+        assert case.settings.torque_limit is None

@@ -439,9 +439,8 @@ def _case_stages(spec: dict[str, Any], here: str, registry: Any) -> dict[str, An
     given: dict[str, Any] = {s: spec[s] for s in ("sensing", "actuation") if s in spec}
     if not given:
         return {}
-    out: dict[str, Any] = {"simulation": {}}
-    fixed = {"control_period": None, "torque_limit": None}  # presets do not set them here
-    stage_sections({**given, "simulation": fixed}, out, here, registry, sides=tuple(given))
+    out: dict[str, Any] = {}
+    stage_sections(given, out, here, registry, sides=tuple(given), fill_simulation=False)
     return {side: out[side] for side in given}
 
 

@@ -141,13 +141,15 @@ def stage_sections(
     source: str,
     registry: Any,
     sides: tuple[str, ...] = ("sensing", "actuation"),
+    fill_simulation: bool = True,
 ) -> None:
     """[sensing] and [actuation]: a `preset` and one table per stage kind
     (`ndob.sensing.presets`), each checked against its kind's keys plus `enabled`. The
     result, per side, is in the same form, complete: {"preset": name, kind: {"enabled":
-    bool, ...every key}} (so that it validates again to itself). A preset's control period
-    (and, on the actuation side, its torque limits) fill [simulation] where the file does
-    not set them."""
+    bool, ...every key}} (so that it validates again to itself). With `fill_simulation`, a
+    preset's control period (and, on the actuation side, its torque limits) fill
+    [simulation] where the file does not set them; without, a preset brings its stages
+    only."""
     from ndob.sensing.presets import SIDES, merge, preset
 
     given_sim = raw.get("simulation", {}) if isinstance(raw.get("simulation"), dict) else {}
@@ -181,7 +183,7 @@ def stage_sections(
                 **fill(f"{source} [{side}.{kind}]", keys, spec),
             }
         out[side] = section
-        if chosen is not None:
+        if chosen is not None and fill_simulation:
             periods.setdefault(chosen.control_period, f"[{side}] preset {chosen.name!r}")
             if side == "actuation" and chosen.torque_limit and "torque_limit" not in given_sim:
                 out["simulation"]["torque_limit"] = list(chosen.torque_limit)
