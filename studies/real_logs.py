@@ -52,7 +52,7 @@ def ur10() -> None:
     model = load("ur10")
     results = {}
     for name in ("link4", "ur-static", "no_torque"):
-        log = load_ur10_ext_observer(bundled_ur10(name), model=model)
+        log = load_ur10_ext_observer(bundled_ur10(name), time_base="stamps", model=model)
         results[name] = replay(log, model, OBSERVERS, bandwidth=BANDWIDTH)
         table(
             f"UR10 {name}: RMS / max / 99.9th percentile of |τ̂|, N·m",

@@ -59,7 +59,7 @@ def test_the_example_writes_its_report_tables_and_figures(run) -> None:  # type:
 def test_thresholds_are_the_margin_times_the_rest_logs_quantile(run) -> None:  # type: ignore[no-untyped-def]
     _, report = run
     model = load("ur10")
-    rest = load_ur10_ext_observer(bundled_ur10("ur-static"), model=model)
+    rest = load_ur10_ext_observer(bundled_ur10("ur-static"), time_base="stamps", model=model)
     est = replay(rest, model, ["momentum"], bandwidth=20.0).tau_hat["momentum"][:, :3]
     expected = 1.1 * np.quantile(np.abs(est), 0.999, axis=0)
     np.testing.assert_allclose(_thresholds(_section(report, "momentum")), expected, rtol=1e-3)

@@ -432,7 +432,7 @@ def test_ur10_current_times_drive_gains():
     for name, width in (("link4", 25), ("no_torque", 31)):
         raw = np.loadtxt(bundled_ur10(name), delimiter=",")
         assert raw.shape[1] == width
-        log = load_ur10_ext_observer(bundled_ur10(name))
+        log = load_ur10_ext_observer(bundled_ur10(name), time_base="stamps")
         np.testing.assert_array_equal(log.time, raw[:, 0])
         np.testing.assert_array_equal(log.q, raw[:, 1:7])
         np.testing.assert_array_equal(log.dq, raw[:, 7:13])
@@ -502,7 +502,7 @@ def test_panda_repeats_and_skipped_ticks_counted_independently():
     for value in r[1:]:
         ticks.append(max(round(value - phase), ticks[-1] + 1))
     ticks = np.diff(ticks)
-    log = load_panda_excitation()
+    log = load_panda_excitation(time_base="ticks")
     m = log.metadata
     assert m["repeats_merged"] == int(repeat.sum())
     assert m["ticks_skipped"] == int((ticks - 1).sum())
@@ -519,7 +519,7 @@ def test_panda_repeats_and_skipped_ticks_counted_independently():
 
 def test_a_missing_data_folder_says_where_to_point(tmp_path):
     with pytest.raises(ConfigError, match="NDOB_DATA_DIR"):
-        load_panda_excitation(tmp_path / "absent")
+        load_panda_excitation(tmp_path / "absent", time_base="ticks")
 
 
 def test_data_dir_follows_the_environment(monkeypatch, tmp_path):
@@ -533,7 +533,7 @@ def test_data_dir_follows_the_environment(monkeypatch, tmp_path):
 def test_the_bundled_mapping_reads_link4_like_the_loader():
     mapping = bundled_ur10("link4").with_suffix(".toml")
     by_mapping = load_log(mapping)
-    by_loader = load_ur10_ext_observer(bundled_ur10("link4"))
+    by_loader = load_ur10_ext_observer(bundled_ur10("link4"), time_base="stamps")
     for name in ("time", "q", "dq", "tau"):
         np.testing.assert_array_equal(getattr(by_mapping, name), getattr(by_loader, name))
     assert by_mapping.joint_names == by_loader.joint_names and by_mapping.model == "ur10"

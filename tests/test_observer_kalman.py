@@ -183,6 +183,8 @@ def test_validation_and_scenario_keys() -> None:
             KalmanDisturbanceObserver.from_bandwidth(model, bad)
     with pytest.raises(ConfigError, match="sample_time"):
         KalmanDisturbanceObserver.from_bandwidth(model, 10.0, sample_time=-1e-3)
+    with pytest.raises(ConfigError, match="needs sample_time=T.*no default period"):
+        KalmanDisturbanceObserver.from_bandwidth(model, 10.0)
     obs = KalmanDisturbanceObserver.from_bandwidth(model, 10.0, sample_time=2e-3)
     with pytest.raises(ConfigError, match="differs from the control period"):
         simulate(

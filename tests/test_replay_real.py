@@ -105,7 +105,8 @@ def test_the_bundled_ur10_layout_reads_drive_gains_times_currents():
 
 def test_a_data_set_log_declares_its_model(tmp_path):
     (tmp_path / "r.toml").write_text(
-        '[log]\ndataset = "ur10_ext_observer"\nbundled = "no_torque"\n' + OBSERVERS
+        '[log]\ndataset = "ur10_ext_observer"\nbundled = "no_torque"\ntime_base = "stamps"\n'
+        + OBSERVERS
     )
     spec = load_replay_file(tmp_path / "r.toml")
     assert spec.model.name == "ur10" and spec.log.n_samples == 531

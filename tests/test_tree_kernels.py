@@ -61,6 +61,9 @@ def _assert_matches_pinocchio(model: pin.Model, frames: list[int], rng: np.rando
         _assert_close(tree.gravity(q), pin.computeGeneralizedGravity(model, data, pq), "gravity")
         coriolis = pin.computeCoriolisMatrix(model, data, pq, dq)
         _assert_close(tree.coriolis_matrix(q, dq), coriolis, "Coriolis matrix")
+        momentum, transposed = tree.momentum_terms(q, dq)
+        _assert_close(momentum, mass @ dq, "M q̇ of momentum_terms")
+        _assert_close(transposed, coriolis.T @ dq, "Cᵀ q̇ of momentum_terms")
         pin.forwardKinematics(model, data, pq)
         for slot, fid in enumerate(frames):
             jac = pin.computeFrameJacobian(model, data, pq, fid, pin.LOCAL_WORLD_ALIGNED)
@@ -202,6 +205,24 @@ def test_armature_is_added_to_the_diagonal_like_crba():
     np.testing.assert_allclose(with_armature - without, np.diag(np.linspace(0.5, 2.0, model.nv)))
 
 
+def test_momentum_terms_with_armature_match_pinocchio():
+    """p = M q̇ counts the armature (as `crba` does); Cᵀ q̇ does not (Ṁ has none)."""
+    model, frames = random_tree(5)
+    model.armature = np.linspace(0.5, 2.0, model.nv)
+    tree = TreeDynamics.from_pinocchio(model, frames)
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(STATES):
+        q, dq = rng.uniform(-np.pi, np.pi, model.nv), rng.uniform(-2.0, 2.0, model.nv)
+        pq = _configuration(model, q)
+        mass = pin.crba(model, data, pq).copy()
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        coriolis = pin.computeCoriolisMatrix(model, data, pq, dq)
+        momentum, transposed = tree.momentum_terms(q, dq)
+        _assert_close(momentum, mass @ dq, "M q̇ with armature")
+        _assert_close(transposed, coriolis.T @ dq, "Cᵀ q̇ with armature")
+
+
 @pytest.mark.parametrize(
     "case", ["panda", "ur5", "stanford_geared", "scara_mujoco_twin", *range(5)], ids=str
 )
@@ -236,6 +257,10 @@ def test_properties(case):
         )
         christoffel = 0.5 * (dm.transpose(1, 2, 0) + dm.transpose(1, 0, 2) - dm) @ dq
         assert np.abs(christoffel - coriolis).max() <= 1e-7 * scale
+        # ṗ = M q̈ + Ṁ q̇: at q̈ = 0, Cᵀ q̇ = Ṁ q̇ − C q̇ (central differences of M).
+        momentum, transposed = tree.momentum_terms(q, dq)
+        np.testing.assert_allclose(momentum, mass @ dq, rtol=0, atol=1e-12 * scale)
+        assert np.abs(transposed - (mass_dot @ dq - coriolis @ dq)).max() <= 1e-6 * scale
 
 
 def test_unsupported_joint_is_named():

@@ -188,7 +188,12 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     check_out_argument(args.out)  # before the replay: an empty --out would mean "."
     spec = load_replay_file(args.log)
     result = replay(
-        spec.log, spec.model, spec.observers, bandwidth=spec.bandwidth, velocity=spec.velocity
+        spec.log,
+        spec.model,
+        spec.observers,
+        bandwidth=spec.bandwidth,
+        velocity=spec.velocity,
+        period=spec.period,
     )
     reports = None
     if spec.detection is not None:
@@ -197,7 +202,12 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         watched = {k: spec.observers[k] for k in spec.detection.observers}
         calibration = {
             label: replay(
-                log, spec.model, watched, bandwidth=spec.bandwidth, velocity=spec.velocity
+                log,
+                spec.model,
+                watched,
+                bandwidth=spec.bandwidth,
+                velocity=spec.velocity,
+                period=spec.period,
             )
             for label, log in (spec.calibration or {}).items()
         }

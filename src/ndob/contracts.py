@@ -24,6 +24,7 @@ the signals. n is the number of joints; every array argument is float64 unless s
 | `mass_and_bias(f, i, ws, q, dq, M, out)`       | both at one state                        |
 | `gravity(f, i, ws, q, out)`                    | G (n)                                    |
 | `coriolis_matrix(f, i, ws, q, dq, C)`          | C (n, n), Christoffel: Ṁ − 2C skew       |
+| `momentum_terms(f, i, ws, q, dq, p, c)`        | p ← M q̇ and c ← Cᵀ q̇ (n each), for momentum observers |
 | `solve_mass(f, i, ws, A, b)`                   | b ← A⁻¹ b for A with M's sparsity (A destroyed) |
 | `forward_dynamics(f, i, ws, q, dq, force, acc, bias)` | acc ← M⁻¹(force − C q̇ − G), bias ← C q̇ + G (`mass_and_bias`, then `solve_mass`) |
 | `frame_jacobian(f, i, ws, q, slot, J)`         | J (6, n) of frame `slot`, [v; ω], base axes |
@@ -59,12 +60,14 @@ rows of `out` (3, n); `breakpoints(t_end)` (Python) lists the times where they j
 *sample*:
 
     s     (SAMPLE_ROWS, n): rows Q, DQ, DDQ (measured q, q̇, backward-difference q̈),
-          QD, DQD, DDQD (reference), BIAS = C q̇ + G and GRAV = G of the law's model at the
-          measured state;
+          QD, DQD, DDQD (reference), BIAS = C q̇ + G, GRAV = G, MOM = M q̇ and
+          CTDQ = Cᵀ q̇ of the law's model at the measured state;
     mats  (2, n, n): MASS = M(q) and CORIOLIS = C(q, q̇) of that model.
 
 Only the evaluations a class lists in `needs` ("mass_matrix", "bias", "gravity",
-"coriolis") are filled in; the others hold stale numbers.
+"coriolis", "momentum": the rows MOM and CTDQ) are filled in; the others hold stale
+numbers. A component asks for the least it reads: a momentum observer needs M q̇ and Cᵀ q̇,
+which a tree evaluates in O(n) without forming M or C.
 
 **Observers** (`Observer`): a state x of `state` entries and, at every control instant
 t_k = k dt (dt the control period),
@@ -108,12 +111,12 @@ IntArray = NDArray[np.int64]
 Kernel = Callable[..., Any]
 
 # Rows of the sample `s` (see the module docs).
-Q, DQ, DDQ, QD, DQD, DDQD, BIAS, GRAV = range(8)
-SAMPLE_ROWS = 8
+Q, DQ, DDQ, QD, DQD, DDQD, BIAS, GRAV, MOM, CTDQ = range(10)
+SAMPLE_ROWS = 10
 # Slabs of `mats`.
 MASS, CORIOLIS = 0, 1
 # What a law or an observer may ask of its model.
-NEEDS = ("mass_matrix", "bias", "gravity", "coriolis")
+NEEDS = ("mass_matrix", "bias", "gravity", "coriolis", "momentum")
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,6 +151,7 @@ class ModelKernels(NamedTuple):
     frame_placement: Kernel
     add_frame_wrench: Kernel
     forward_dynamics: Kernel
+    momentum_terms: Kernel
 
 
 class DisturbanceKernels(NamedTuple):
@@ -266,6 +270,16 @@ class Model(_Kinded, ABC):
         )
         return out
 
+    def momentum_terms(self, q: ArrayLike, dq: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """(M(q) q̇, C(q, q̇)ᵀ q̇), each (n,): what a momentum observer reads of its model."""
+        p, n = self._packed, self.n_joints
+        momentum, transposed = np.zeros(n), np.zeros(n)
+        self._kern().momentum_terms(
+            p.floats, p.ints, _work(p.workspace), self._q(q), self._q(dq, "dq"), momentum,
+            transposed,
+        )  # fmt: skip
+        return momentum, transposed
+
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """6×n geometric Jacobian of the tool point in base axes, rows [v; ω]."""
         return self.frame_jacobian(q, 0)
@@ -363,6 +377,8 @@ def fill_model_rows(model: Model, needs: frozenset[str], s: FloatArray, mats: Fl
         k.gravity(p.floats, p.ints, ws, q, s[GRAV])
     if "coriolis" in needs:
         k.coriolis_matrix(p.floats, p.ints, ws, q, dq, mats[CORIOLIS])
+    if "momentum" in needs:
+        k.momentum_terms(p.floats, p.ints, ws, q, dq, s[MOM], s[CTDQ])
 
 
 class Disturbance(_Kinded, ABC):

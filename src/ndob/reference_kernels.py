@@ -83,3 +83,34 @@ def quintic(f, i, ws, t, out):  # type: ignore[no-untyped-def]
         out[0, j] = f[j] + s * delta
         out[1, j] = ds * delta
         out[2, j] = dds * delta
+
+
+@kernel
+def fourier(f, i, ws, t, out):  # type: ignore[no-untyped-def]
+    """A finite Fourier series of N = i[0] harmonics of ω_f = f[0] (rad/s) per joint:
+
+        q_d = q₀ + Σ_l (a_l sin(l ω_f t) − b_l cos(l ω_f t)) / (l ω_f),
+        q̇_d = Σ_l a_l cos(l ω_f t) + b_l sin(l ω_f t),
+        q̈_d = Σ_l l ω_f (b_l cos(l ω_f t) − a_l sin(l ω_f t));
+
+    f = (ω_f, a (n × N, row-major), b (n × N), q₀ (n)).
+    """
+    n = out.shape[1]
+    harmonics = i[0]
+    omega = f[0]
+    for j in range(n):
+        pos = f[1 + 2 * n * harmonics + j]
+        vel = 0.0
+        acc = 0.0
+        for m in range(harmonics):
+            wl = omega * (m + 1)
+            s = math.sin(wl * t)
+            c = math.cos(wl * t)
+            a = f[1 + j * harmonics + m]
+            b = f[1 + n * harmonics + j * harmonics + m]
+            pos += (a * s - b * c) / wl
+            vel += a * c + b * s
+            acc += wl * (b * c - a * s)
+        out[0, j] = pos
+        out[1, j] = vel
+        out[2, j] = acc

@@ -196,6 +196,81 @@ class Quintic(Reference):
         return tuple(t for t in (self.t_start, self.t_start + self.duration) if 0.0 < t < t_end)
 
 
+@dataclass(frozen=True)
+class Fourier(Reference):
+    """A finite Fourier series per joint, the excitation trajectory of identification.
+
+    With ω_f = 2π `base_frequency` and N harmonics (Swevers, Ganseman, Tükel, De Schutter,
+    Van Brussel, "Optimal robot excitation and identification", IEEE T-RA 13(5), 1997):
+
+        q_d,j = offset_j + Σ_l (a_jl sin(l ω_f t) − b_jl cos(l ω_f t)) / (l ω_f),
+        q̇_d,j = Σ_l a_jl cos(l ω_f t) + b_jl sin(l ω_f t),
+
+    periodic with period 1 / base_frequency, smooth (no breakpoints). `a` and `b` are
+    (n, N): one row of N coefficients (rad/s) per joint.
+    """
+
+    base_frequency: float
+    a: tuple[tuple[float, ...], ...]
+    b: tuple[tuple[float, ...], ...]
+    offset: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        what = "fourier reference"
+        object.__setattr__(
+            self, "base_frequency", require_positive(self.base_frequency, f"{what} base_frequency")
+        )
+        rows = {}
+        for name in ("a", "b"):
+            arr = numeric_array(getattr(self, name), f"{what} {name}")
+            if arr.ndim == 1 and arr.size:
+                arr = arr[:, None]  # one harmonic per joint
+            if arr.ndim != 2 or 0 in arr.shape:
+                raise ShapeError(
+                    f"{what} {name} must be one list of N coefficients per joint (n × N), got "
+                    f"shape {arr.shape}"
+                )
+            rows[name] = arr
+        if rows["a"].shape != rows["b"].shape:
+            raise ShapeError(
+                f"{what}: a has shape {rows['a'].shape} but b has {rows['b'].shape}; give both "
+                "as n lists of N coefficients"
+            )
+        for name, arr in rows.items():
+            object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in arr))
+        n = rows["a"].shape[0]
+        object.__setattr__(self, "offset", _frozen(self.offset, n, f"{what} offset"))
+
+    @classmethod
+    def create(
+        cls, base_frequency: float, a: ArrayLike, b: ArrayLike, offset: ArrayLike = 0.0
+    ) -> Fourier:
+        return cls(base_frequency, a, b, offset)  # type: ignore[arg-type]
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.a)
+
+    @property
+    def harmonics(self) -> int:
+        return len(self.a[0])
+
+    @property
+    def period(self) -> float:
+        """1 / base_frequency, s."""
+        return 1.0 / self.base_frequency
+
+    kernels = ReferenceKernels(_k.fourier)
+
+    def pack(self) -> Packed:
+        omega = 2.0 * np.pi * self.base_frequency
+        floats = np.concatenate(([omega], np.ravel(self.a), np.ravel(self.b), self.offset))
+        return Packed(floats, np.array([self.harmonics]))
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        return ()
+
+
 def _square(spec: Any, ctx: BuildContext) -> SquareWave:
     v = {k: ctx.per_joint(spec, k) for k in ("amplitude", "period", "offset")}
     return SquareWave.create(v["amplitude"], v["period"], v["offset"])
@@ -214,6 +289,18 @@ def _sinusoid(spec: Any, ctx: BuildContext) -> Sinusoid:
 def _quintic(spec: Any, ctx: BuildContext) -> Quintic:
     start, goal = ctx.per_joint(spec, "start"), ctx.per_joint(spec, "goal")
     return Quintic.create(start, goal, spec["t_start"], spec["duration"])
+
+
+def _fourier(spec: Any, ctx: BuildContext) -> Fourier:
+    for key in ("a", "b"):
+        if len(spec[key]) != ctx.n:
+            raise ConfigError(
+                f"{ctx.where}: '{key}' has {len(spec[key])} rows but the robot has {ctx.n} "
+                "joints; give one list of N coefficients per joint"
+            )
+    return Fourier.create(
+        spec["base_frequency"], spec["a"], spec["b"], ctx.per_joint(spec, "offset")
+    )
 
 
 SQUARE = Kind(
@@ -265,4 +352,20 @@ QUINTIC = Kind(
     build=_quintic,
     example=lambda model: Quintic.create([0.0] * model.n_joints, [0.2] * model.n_joints, 0.0, 0.03),
     summary="a rest-to-rest quintic move from start to goal",
+)
+FOURIER = Kind(
+    role="reference",
+    name="fourier",
+    cls=Fourier,
+    fields={
+        "base_frequency": F.positive(),
+        "a": F.vectors(),
+        "b": F.vectors(),
+        "offset": F.vector(0.0),
+    },
+    build=_fourier,
+    example=lambda model: Fourier.create(
+        0.5, [[0.2, -0.1]] * model.n_joints, [[0.05, 0.1]] * model.n_joints
+    ),
+    summary="a finite Fourier series (base frequency, harmonics a, b): excitation for identification",
 )

@@ -139,7 +139,7 @@ class Registry(Mapping[tuple[str, str], Kind]):
 def _default() -> Registry:
     from ndob import references
     from ndob.controllers import laws, robust
-    from ndob.disturbances import collision, friction, torques, wrench
+    from ndob.disturbances import collision, friction, sigmoid, torques, wrench
     from ndob.observers import eso, kalman, linear_dob, momentum, momentum2, nonlinear, tde
     from ndob.sensing import actuators, sensors
 
@@ -149,6 +149,7 @@ def _default() -> Registry:
             friction.DECLARED,
             friction.LUGRE,
             friction.DAHL,
+            sigmoid.SIGMOID,
             wrench.PAYLOAD,
             wrench.WRENCH,
             collision.COLLISION,
@@ -160,6 +161,7 @@ def _default() -> Registry:
             references.STEP,
             references.SINUSOID,
             references.QUINTIC,
+            references.FOURIER,
             laws.COMPUTED_TORQUE,
             laws.PD_GRAVITY,
             robust.SLOTINE_LI,

@@ -8,7 +8,7 @@ Every term implements the `Disturbance` contract:
   so that the integrator can land exactly on them.
 
 Terms compose with `DisturbanceSum` (or `+`). Friction with memory and sticking (LuGre,
-Dahl, Karnopp) is in `docs/friction.md`; collisions (`Collision`) in its module.
+Dahl, Karnopp) and the sigmoid friction of identified models are in `docs/friction.md`; collisions (`Collision`) in its module.
 """
 
 from ndob.disturbances.base import Disturbance, DisturbanceSum, NoDisturbance
@@ -19,6 +19,7 @@ from ndob.disturbances.friction import (
     LuGreFriction,
     StribeckFriction,
 )
+from ndob.disturbances.sigmoid import SigmoidFriction
 from ndob.disturbances.torques import ConstantTorque, RampTorque, SinusoidalTorque, StepTorque
 from ndob.disturbances.wrench import EndEffectorWrench
 
@@ -33,6 +34,7 @@ __all__ = [
     "LuGreFriction",
     "NoDisturbance",
     "RampTorque",
+    "SigmoidFriction",
     "SinusoidalTorque",
     "StepTorque",
     "StribeckFriction",

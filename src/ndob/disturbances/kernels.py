@@ -39,6 +39,22 @@ def stribeck(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def sigmoid_friction(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-def]
+    """out −= φ₁ / (1 + e^{−φ₂ (v + φ₃)}) − φ₁ / (1 + e^{−φ₂ φ₃}) + F_v v, v = q̇_j.
+
+    f = (φ₁, φ₂, φ₃, F_v), n each (`ndob.disturbances.sigmoid`). For a large −φ₂ (v + φ₃)
+    the exponential overflows to inf and its term to 0, the limit.
+    """
+    n = dq.shape[0]
+    for j in range(n):
+        v = dq[j]
+        amplitude, steepness, shift = f[j], f[n + j], f[2 * n + j]
+        moving = amplitude / (1.0 + math.exp(-steepness * (v + shift)))
+        rest = amplitude / (1.0 + math.exp(-steepness * shift))
+        out[j] += -((moving - rest) + f[3 * n + j] * v)
+
+
+@kernel
 def constant(f, i, ws, t, q, dq, z, out):  # type: ignore[no-untyped-def]
     """out += value; f = value (n)."""
     for j in range(dq.shape[0]):

@@ -25,6 +25,7 @@ from ndob.logs.assemble import Columns, assemble
 from ndob.logs.log import RobotLog
 from ndob.logs.mapping import LogSpec, SignalSpec
 from ndob.logs.tables import load_log
+from ndob.logs.timebase import require_policy
 
 PANDA_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 PANDA_FILES = {
@@ -91,14 +92,14 @@ def _one_per_line(file: Path, joints: int) -> np.ndarray:
 def load_panda_excitation(
     folder: str | Path | None = None,
     *,
-    time_base: str = "ticks",
+    time_base: str | None = None,
     repeat_signals: tuple[str, ...] = ("q", "dq"),
     model: Any = None,
 ) -> RobotLog:
     """The Panda excitation log (README of `../shared/data`), in SI units.
 
-    `time_base`: "ticks" (default: the robot's 1 kHz clock rebuilt, repeats merged, skipped
-    ticks kept as gaps) or "stamps" (the logging computer's clock). `repeat_signals`: a row
+    `time_base` (required): "ticks" (the robot's 1 kHz clock rebuilt, repeats merged,
+    skipped ticks kept as gaps) or "stamps" (the logging computer's clock). `repeat_signals`: a row
     equal to the previous one in these is a repeated reading. The default compares q and q̇:
     in 107 rows both repeat to the last printed digit while the arm moves at up to 1.8 rad/s,
     yet τ_J changes as much as between any two samples (median 0.18 N·m on the joint that
@@ -106,6 +107,7 @@ def load_panda_excitation(
     the one before, so that q and q̇ define the ticks, and its τ_J is dropped; give
     ("q", "dq", "tau") to keep those rows as samples of their own.
     """
+    time_base = require_policy(time_base, "load_panda_excitation")
     path = _folder(folder, "panda_excitation")
     columns = {}
     for signal, name in PANDA_FILES.items():
@@ -146,15 +148,16 @@ def bundled_ur10(name: str = "link4") -> Path:
 
 
 def load_ur10_ext_observer(
-    csv: str | Path, *, time_base: str = "stamps", model: Any = None
+    csv: str | Path, *, time_base: str | None = None, model: Any = None
 ) -> RobotLog:
     """A UR10 log of ext_observer (25 or 31 columns, no header), τ = K I with `UR10_GAINS`.
 
     Columns (the data README): t (s), q1..q6 (rad), q̇1..q̇6 (rad/s), I1..I6 (A); the
     31-column files then hold I_des1..6 (A) and τ_des1..6 (N·m), read as `tau_commanded`;
-    the 25-column file's last 6 columns are undocumented and ignored. `time_base`: "stamps"
-    (default: the log's own absolute clock, about 10 ms, uneven) or "ticks" at 100 Hz.
+    the 25-column file's last 6 columns are undocumented and ignored. `time_base` (required):
+    "stamps" (the log's own absolute clock, about 10 ms, uneven) or "ticks" at 100 Hz.
     """
+    time_base = require_policy(time_base, "load_ur10_ext_observer")
     file = Path(csv)
     check_regular(file, "log file")
     with open(file, "rb") as f:

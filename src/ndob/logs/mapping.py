@@ -11,7 +11,7 @@
     [time]
     column = "t"                  # a header name or a 0-based index (npz: array = "t")
     unit = "s"                    # s | ms | us | ns
-    base = "stamps"               # stamps | ticks (`ndob.logs.timebase`)
+    base = "stamps"               # required: stamps | ticks (`ndob.logs.timebase`)
     rate = 1000.0                 # nominal rate, Hz: required by ticks; 0 = not known
     repeat_signals = ["q", "dq", "tau"]   # ticks: a row equal to the previous in all = a repeat
 
@@ -37,7 +37,16 @@ from typing import Any
 
 from ndob._validate import read_text
 from ndob.errors import ConfigError
-from ndob.scenario.fields import Field, choice, names, nonnegative, reals, refuse_unknown, text
+from ndob.scenario.fields import (
+    REQUIRED,
+    Field,
+    choice,
+    names,
+    nonnegative,
+    reals,
+    refuse_unknown,
+    text,
+)
 from ndob.scenario.load import fill
 
 FORMATS = ("csv", "parquet", "npz")
@@ -65,7 +74,8 @@ TIME_KEYS: dict[str, Field] = {
     "column": Field(_ANY, "text"),  # checked by `_columns`
     "array": text(""),
     "unit": choice("s", *TIME_DIVISORS),
-    "base": choice("stamps", "ticks"),
+    # No default: which clock the samples are on changes every Δt (`ndob.logs.timebase`).
+    "base": Field(REQUIRED, "choice", choices=("stamps", "ticks")),
     "rate": nonnegative(0.0),
     "repeat_signals": names(["q", "dq", "tau"]),
 }

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ndob._validate import require_positive
 from ndob.contracts import Model, Observer, SensorStage
 from ndob.errors import ConfigError, ShapeError
 from ndob.logs.log import RobotLog
@@ -54,11 +55,21 @@ def replay_module(spec: ReplaySpec, path: str = "compiled") -> Any:
     raise ConfigError(f"path must be one of {', '.join(PATHS)}, got {path!r}")
 
 
-def tuning_period(log: RobotLog) -> tuple[float, str]:
-    """(period, where it came from) for building observers by kind on this log."""
+def tuning_period(log: RobotLog, period: float | None, needed: bool) -> tuple[float | None, str]:
+    """(period, where it came from) for building observers by kind on this log: the
+    caller's, else the log's nominal one; never a guess from the stamps (a `ConfigError`
+    when an observer by kind needs one and neither is known)."""
+    if period is not None:
+        return require_positive(period, "period"), "given"
     if log.period is not None:
-        return float(log.period), "log.period"
-    return float(np.median(log.dt)), "median Δt of the log"
+        return float(log.period), "the log's nominal period"
+    if needed:
+        raise ConfigError(
+            f"the log {log.source} has no nominal period, and observers given by kind are "
+            "tuned for one: give period=... in s (this log's median Δt is "
+            f"{float(np.median(log.dt)):.6g} s), or set the log's rate"
+        )
+    return None, "none: every observer was given as an instance"
 
 
 def build_observers(
@@ -115,6 +126,19 @@ def build_observers(
     return out
 
 
+def _check_velocity(log: RobotLog, velocity: SensorStage | None) -> None:
+    """Savitzky–Golay weights hold for evenly spaced samples only: refused on uneven Δt."""
+    if getattr(velocity, "method", None) != "savitzky_golay" or log.n_samples < 2:
+        return
+    dt = log.dt
+    if float(dt.max() - dt.min()) > 1e-6 * float(np.median(dt)):
+        raise ConfigError(
+            f"the Savitzky–Golay velocity estimator assumes evenly spaced samples, but Δt of "
+            f"the log {log.source} spans {float(dt.min()):.6g} to {float(dt.max()):.6g} s; "
+            "choose backward_difference, low_pass, alpha_beta or kalman (they use each Δt)"
+        )
+
+
 def _series(value: Any, shape: tuple[int, int], name: str) -> np.ndarray:
     arr = np.ascontiguousarray(value, dtype=float)
     if arr.shape != shape:
@@ -134,6 +158,7 @@ def replay(
     bandwidth: float | None = None,
     velocity: SensorStage | None = None,
     reference: tuple[Any, Any] | None = None,
+    period: float | None = None,
     path: str = "auto",
     registry: Any = None,
 ) -> ReplayResult:
@@ -147,6 +172,9 @@ def replay(
         velocity: the q̇ estimator when the log has no q̇ (required then; refused when the
             log has q̇, so that which q̇ was used is never a guess).
         reference: (q_d, q̇_d), each (N, n), for observers with a tracking-error coupling.
+        period: the control period (s) that observers given by kind are tuned for; the
+            log's nominal period (`log.period`) when it has one, required otherwise. Every
+            observer still integrates with each sample's own Δt.
         path: "compiled", "interpreted", or "auto" (compiled unless a component cannot be).
     """
     if not isinstance(log, RobotLog):
@@ -171,8 +199,13 @@ def replay(
         raise ConfigError(
             f"the log {log.source} has q̇ already; leave velocity out (or drop the log's q̇)"
         )
-    period, period_source = tuning_period(log)
-    built = build_observers(model, observers, bandwidth, period, registry)
+    if isinstance(observers, Mapping):
+        by_kind = any(not isinstance(v, Observer) for v in observers.values())
+    else:
+        by_kind = isinstance(observers, Sequence) and not isinstance(observers, str)
+    tuned, period_source = tuning_period(log, period, by_kind)
+    built = build_observers(model, observers, bandwidth, tuned or 0.0, registry)
+    _check_velocity(log, velocity)
     coupled = reference is not None
     q = np.ascontiguousarray(log.q)
     tau = np.ascontiguousarray(log.tau)
@@ -214,7 +247,7 @@ def replay(
         "time_base": log.time_base,
         "observers": {k: type(v).__name__ for k, v in built.items()},
         "paths": paths,
-        "tuning_period": period,
+        "tuning_period": tuned,
         "tuning_period_source": period_source,
         "bandwidth": bandwidth,
         "velocity": None if velocity is None else type(velocity).__name__,

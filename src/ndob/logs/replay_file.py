@@ -10,6 +10,8 @@
     [replay]
     bandwidth = 20.0                 # rad/s, for every observer given without its own
     velocity = "backward_difference" # only for a log without dq: a VelocityEstimator method
+    period = 0.001                   # s, what observers by kind are tuned for: required when
+                                     #   the log has no nominal period (rate)
 
     [observers]                      # name = { kind = ..., its keys } (kind: the name)
     momentum = {}
@@ -47,7 +49,7 @@ from ndob.scenario.load import fill
 SECTIONS = {
     "log": LOG_KEYS,
     "model": ("name",),
-    "replay": ("bandwidth", "velocity"),
+    "replay": ("bandwidth", "velocity", "period"),
     "observers": None,  # any names
     "detection": DETECTION_KEYS,
 }
@@ -63,6 +65,7 @@ class ReplayFile:
     bandwidth: float | None
     velocity: Any
     detection: DetectionSpec | None = None
+    period: float | None = None
     calibration: dict[str, RobotLog] | None = None
 
 
@@ -172,6 +175,7 @@ def load_replay_file(path: str | Path) -> ReplayFile:
         observers={k: dict(v) for k, v in observers.items()},
         bandwidth=options.get("bandwidth"),
         velocity=None if velocity is None else VelocityEstimator(method=str(velocity)),
+        period=options.get("period"),
         detection=detection,
         calibration=calibration,
     )

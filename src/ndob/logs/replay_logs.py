@@ -13,8 +13,9 @@ One table names one log, in one of four ways (exactly one of them):
     joint_names = [...]                  #   if the NPZ has none
     period = 0.001                       #   the nominal period, s
 
-    time_base = "ticks"                  # stamps | ticks: overrides the mapping's [time] base
-                                         #   (ticks needs its rate) or the data set's default
+    time_base = "ticks"                  # stamps | ticks: required for a data set; for a
+                                         #   mapping, overrides its [time] base (ticks needs
+                                         #   its rate)
 
 Paths are relative to the replay file. Mappings and data sets are read by their loaders
 (`load_log`, `load_ur10_ext_observer`, `load_panda_excitation`), never parsed here.
@@ -87,6 +88,15 @@ def _time_base(where: str, table: Mapping[str, Any]) -> str | None:
     return base
 
 
+def _required(where: str, time_base: str | None) -> str:
+    if time_base is None:
+        raise ConfigError(
+            f"{where}: a data set log needs time_base = 'stamps' (the logged time stamps) or "
+            "'ticks' (the robot's clock rebuilt from its nominal rate); there is no default"
+        )
+    return time_base
+
+
 def _mapping_spec(where: str, value: Any, base: Path, time_base: str | None) -> Any:
     from ndob.logs.mapping import parse_mapping, read_mapping
 
@@ -149,7 +159,7 @@ def load_log_table(table: Any, base: Path, where: str, model: Any) -> RobotLog:
             if "file" in table or "bundled" in table:
                 raise ConfigError(f"{where}: the panda_excitation data set takes folder, not file")
             folder = base / str(table["folder"]) if "folder" in table else None
-            return load_panda_excitation(folder, time_base=time_base or "ticks", model=model)
+            return load_panda_excitation(folder, time_base=_required(where, time_base), model=model)
         if "folder" in table:
             raise ConfigError(f"{where}: the ur10_ext_observer data set takes file or bundled")
         if ("file" in table) == ("bundled" in table):
@@ -157,7 +167,7 @@ def load_log_table(table: Any, base: Path, where: str, model: Any) -> RobotLog:
                 f"{where}: give one of file (a UR10 CSV) or bundled (link4 | ur-static | no_torque)"
             )
         csv = base / str(table["file"]) if "file" in table else bundled_ur10(str(table["bundled"]))
-        return load_ur10_ext_observer(csv, time_base=time_base or "stamps", model=model)
+        return load_ur10_ext_observer(csv, time_base=_required(where, time_base), model=model)
     if time_base is not None:
         raise ConfigError(f"{where}: time_base applies to mapping and dataset logs, not an NPZ")
     return _npz(table, base, where)

@@ -36,10 +36,21 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ndob.errors import ShapeError
+from ndob.errors import ConfigError, ShapeError
 
 FloatArray = NDArray[np.float64]
 POLICIES = ("stamps", "ticks")
+
+
+def require_policy(value: object, where: str) -> str:
+    """`value` if it names a policy; otherwise a `ConfigError` naming both (never a default:
+    the clock the samples are on changes every Δt an observer integrates with)."""
+    if value not in POLICIES:
+        raise ConfigError(
+            f"{where}: time_base must be 'stamps' (the logged time stamps) or 'ticks' (the "
+            f"robot's clock rebuilt from its nominal rate), got {value!r}; there is no default"
+        )
+    return str(value)
 
 
 @dataclass(frozen=True)

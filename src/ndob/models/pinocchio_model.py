@@ -245,6 +245,7 @@ class PinocchioModel(Model):
         frame_placement=_tree.frame_placement,
         add_frame_wrench=_tree.add_frame_wrench,
         forward_dynamics=_tree.forward_dynamics,
+        momentum_terms=_tree.momentum_terms,
     )
 
     def configuration(self, q: ArrayLike) -> FloatArray:

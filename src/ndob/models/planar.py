@@ -133,6 +133,7 @@ class PlanarArm(Model):
         frame_placement=_k.frame_placement,
         add_frame_wrench=_k.add_frame_wrench,
         forward_dynamics=_k.forward_dynamics,
+        momentum_terms=_k.momentum_terms,
     )
 
 

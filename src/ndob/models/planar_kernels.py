@@ -172,3 +172,14 @@ def forward_dynamics(f, i, ws, q, dq, force, acc, bias):  # type: ignore[no-unty
     for j in range(n):
         acc[j] = force[j] - bias[j]
     linalg.solve(M, acc)
+
+
+@kernel
+def momentum_terms(f, i, ws, q, dq, p, ctdq):  # type: ignore[no-untyped-def]
+    """p ← M q̇ and ctdq ← Cᵀ q̇ from this model's `mass_matrix` and `coriolis_matrix` (ws: n²)."""
+    n = q.shape[0]
+    A = ws[: n * n].reshape((n, n))
+    mass_matrix(f, i, ws, q, A)
+    linalg.matvec(A, dq, p)
+    coriolis_matrix(f, i, ws, q, dq, A)
+    linalg.matvec_transposed(A, dq, ctdq)

@@ -168,7 +168,7 @@ class Scara(Model):
             )
         c = self.constants
         printed = 1.0 if self.coriolis_form == "printed" else 0.0
-        return Packed(floats=np.array([*self.p, c.a1, c.a2, c.g, printed]))
+        return Packed(floats=np.array([*self.p, c.a1, c.a2, c.g, printed]), workspace=16)
 
     kernels = ModelKernels(
         mass_matrix=_k.mass_matrix,
@@ -181,4 +181,5 @@ class Scara(Model):
         frame_placement=_k.frame_placement,
         add_frame_wrench=_k.add_frame_wrench,
         forward_dynamics=_k.forward_dynamics,
+        momentum_terms=_k.momentum_terms,
     )

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 from ndob.engine.jit import kernel
+from ndob.engine.linalg import matvec, matvec_transposed
 
 
 @kernel
@@ -222,3 +223,14 @@ def add_frame_wrench(f, i, ws, q, slot, w, out):  # type: ignore[no-untyped-def]
     out[1] += w[5]
     out[2] += -w[2]
     out[3] += -w[5]
+
+
+@kernel
+def momentum_terms(f, i, ws, q, dq, p, ctdq):  # type: ignore[no-untyped-def]
+    """p ← M q̇ and ctdq ← Cᵀ q̇ from this model's `mass_matrix` and `coriolis_matrix` (ws: 16)."""
+    n = 4
+    A = ws[: n * n].reshape((n, n))
+    mass_matrix(f, i, ws, q, A)
+    matvec(A, dq, p)
+    coriolis_matrix(f, i, ws, q, dq, A)
+    matvec_transposed(A, dq, ctdq)

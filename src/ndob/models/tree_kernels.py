@@ -456,6 +456,45 @@ def coriolis_matrix(floats, ints, ws, q, dq, C):  # type: ignore[no-untyped-def]
 
 
 @_kernel
+def momentum_terms(floats, ints, ws, q, dq, p, ctdq):  # type: ignore[no-untyped-def]
+    """p[:] ← M(q) q̇ and ctdq[:] ← C(q, q̇)ᵀ q̇ (Christoffel C) in O(n), forming neither.
+
+    With the momentum of each body h_i = I_i v_i and the subtree sums F_j = Σ h_i over
+    the bodies i that joint j carries (base coordinates, one origin: plain sums),
+
+        p_j = S_jᵀ F_j + armature_j q̇_j,        (Cᵀ q̇)_j = Ṡ_jᵀ F_j,   Ṡ_j = v_j × S_j.
+
+    The first is M q̇ grouped by joint (M_jk = S_jᵀ I_k^c S_k, as in `mass_matrix`). For the
+    second, ṗ = M q̈ + Ṁ q̇, so at q̈ = 0 ṗ = Ṁ q̇: d/dt (S_jᵀ F_j) = Ṡ_jᵀ F_j + S_jᵀ Σ ḣ_i,
+    and ḣ_i = İ_i v_i + I_i a_i = v_i ×* I_i v_i + I_i a_i (İ = v ×* I − I v×, Featherstone
+    2008, §2.13; a_i the velocity-product acceleration) is the RNEA force without gravity,
+    whose projections sum to C q̇. With Ṁ = C + Cᵀ (the Christoffel form) what remains,
+    Ṡ_jᵀ F_j, is Cᵀ q̇. Neither C's constant armature nor gravity enters.
+    """
+    n = ints[I_N]
+    for i in range(n):
+        _place(floats, ints, ws, q, i)
+        _body_inertia(floats, ws, i, True)
+        w = W_STRIDE * i
+        parent = ints[I_HEAD + 2 * i]
+        for k in range(6):
+            ws[w + W_VEL + k] = ws[w + W_S + k] * dq[i]
+            ws[w + W_ACC + k] = 0.0
+        if parent >= 0:
+            _add(ws, W_STRIDE * parent + W_VEL, w + W_VEL, 6)
+        _cross_motion(ws, w + W_VEL, w + W_S, 1.0, w + W_ACC)
+        _inertia_times(ws, w + W_INERTIA, w + W_VEL, w + W_FORCE)
+    for i in range(n - 1, -1, -1):
+        w = W_STRIDE * i
+        armature = floats[F_HEAD + FJ_STRIDE * i + FJ_ARMATURE]
+        p[i] = _dot(ws, w + W_S, w + W_FORCE) + armature * dq[i]
+        ctdq[i] = _dot(ws, w + W_ACC, w + W_FORCE)
+        parent = ints[I_HEAD + 2 * i]
+        if parent >= 0:
+            _add(ws, w + W_FORCE, W_STRIDE * parent + W_FORCE, 6)
+
+
+@_kernel
 def _frame_pose(floats, ints, ws, q, slot):  # type: ignore[no-untyped-def]
     """Poses of joints 0..parent and, in the scratch block, the frame's R (9) and p (3).
 

@@ -164,7 +164,7 @@ class KalmanDisturbanceObserver(Observer):
 
     error_order: ClassVar[int] = 2
     kernels = ObserverKernels(kalman_initial, kalman_estimate, kalman_update)
-    needs: ClassVar[frozenset[str]] = frozenset({"mass_matrix", "coriolis", "gravity"})
+    needs: ClassVar[frozenset[str]] = frozenset({"momentum", "gravity"})
 
     def __post_init__(self) -> None:
         model = require_model(self.model, "KalmanDisturbanceObserver model")
@@ -229,7 +229,7 @@ class KalmanDisturbanceObserver(Observer):
         model: Model,
         bandwidth: float,
         *,
-        sample_time: float = 1e-3,
+        sample_time: float | None = None,
         measurement: ArrayLike = 1.0,
     ) -> KalmanDisturbanceObserver:
         """The filter whose steady state has bandwidth ω at the control period T.
@@ -237,9 +237,15 @@ class KalmanDisturbanceObserver(Observer):
         q_p = 0, q_d = r · `matched_ratio(ω, T)`: both poles of the steady-state error
         dynamics have modulus e^{−ωT} (the error decays as e^{−ωt}); P₀ is the steady-state
         prior r · `steady_covariance(ω, T)`, so the gain is the steady-state one from the
-        first sample. r only scales P (the estimates do not depend on it).
+        first sample. r only scales P (the estimates do not depend on it). `sample_time`
+        (the control period T) is required: the variances depend on ωT.
         """
         omega = require_positive(bandwidth, "Kalman observer bandwidth")
+        if sample_time is None:
+            raise ConfigError(
+                "KalmanDisturbanceObserver.from_bandwidth needs sample_time=T, the control "
+                "period in s: the matched variances depend on ωT (there is no default period)"
+            )
         period = require_positive(sample_time, "Kalman observer sample_time")
         model = require_model(model, "KalmanDisturbanceObserver model")
         r = _per_joint(measurement, model.n_joints, "Kalman observer measurement", True)

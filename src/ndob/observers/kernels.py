@@ -7,7 +7,7 @@ sample rows and model slabs are those of `ndob.contracts`.
 
 from __future__ import annotations
 
-from ndob.contracts import BIAS, CORIOLIS, DDQ, DQ, DQD, GRAV, MASS, QD, Q
+from ndob.contracts import BIAS, CTDQ, DDQ, DQ, DQD, GRAV, MASS, MOM, QD, Q
 from ndob.engine import linalg
 from ndob.engine.jit import kernel
 
@@ -178,20 +178,14 @@ def acceleration_update(f, i, ws, t, dt, s, mats, tau, x):  # type: ignore[no-un
 
 @kernel
 def generalized_momentum(s, mats, a):  # type: ignore[no-untyped-def]
-    """p_a = (M(q) q̇)_a of the sample."""
-    acc = 0.0
-    for b in range(s.shape[1]):
-        acc += mats[MASS, a, b] * s[DQ, b]
-    return acc
+    """p_a = (M(q) q̇)_a of the sample (its row MOM: the observer needs "momentum")."""
+    return s[MOM, a]
 
 
 @kernel
 def momentum_input(s, mats, tau, j):  # type: ignore[no-untyped-def]
-    """u_j = (τ + Cᵀ(q, q̇) q̇ − G(q))_j, with ṗ = u + τ_d (Ṁ = C + Cᵀ)."""
-    acc = 0.0
-    for a in range(s.shape[1]):
-        acc += mats[CORIOLIS, a, j] * s[DQ, a]
-    return tau[j] + acc - s[GRAV, j]
+    """u_j = (τ + Cᵀ(q, q̇) q̇ − G(q))_j, with ṗ = u + τ_d (Ṁ = C + Cᵀ; rows CTDQ, GRAV)."""
+    return tau[j] + s[CTDQ, j] - s[GRAV, j]
 
 
 # ---- the generalized-momentum observer; f = K_O (n²) ----

@@ -71,11 +71,10 @@ def backward_difference(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untype
 @kernel
 def low_pass_velocity(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
     """q̇ ← y_k = a y_{k−1} + (1 − a)(q_k − q_{k−1}) / T, a = e^{−2π f_c T}; f[0] = f_c;
-    x = (q_{k−1} (n), y_{k−1} (n), a); at k = 0, q_{−1} = q_0 and y_{−1} = 0."""
+    x = (q_{k−1} (n), y_{k−1} (n)); at k = 0, q_{−1} = q_0 and y_{−1} = 0. The pole is
+    that of this instant's T, so a log's uneven Δt keeps the filter's cut-off."""
     n = q.shape[0]
-    if k == 0:
-        x[2 * n] = low_pass_pole(f[0], dt)
-    a = x[2 * n]
+    a = low_pass_pole(f[0], dt)
     for j in range(n):
         if k == 0:
             x[j] = q[j]
@@ -89,7 +88,8 @@ def low_pass_velocity(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-
 @kernel
 def savitzky_golay(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
     """q̇ ← (1/T) Σ_m w_m q_{k−m}, m = 0..N−1 (N = i[1], w = f[3 : 3 + N], newest first):
-    the slope at the newest sample of the least-squares polynomial through the last N.
+    the slope at the newest sample of the least-squares polynomial through the last N,
+    which assumes them evenly spaced at T (a replay refuses it on uneven Δt).
     x = the last N positions, newest first (N n, shifted by one each instant); before N
     samples exist, q_{−m} = q_0."""
     n = q.shape[0]
@@ -150,13 +150,9 @@ def kalata_gains(sigma_a, sigma_q, dt):  # type: ignore[no-untyped-def]
 def kalman_tracker(f, i, ws, k, t, dt, x, q, dq):  # type: ignore[no-untyped-def]
     """The α-β tracker with the steady-state Kalman gains (`kalata_gains`) of σ_a = f[3]
     (the standard deviation of the acceleration, held over each period) and σ_q = f[4] (of
-    the position measurement), computed at k = 0 into x[2n], x[2n + 1] (they need T)."""
-    n = q.shape[0]
-    if k == 0:
-        alpha, beta = kalata_gains(f[3], f[4], dt)
-        x[2 * n] = alpha
-        x[2 * n + 1] = beta
-    alpha_beta_step(x[2 * n], x[2 * n + 1], k, dt, x, q, dq)
+    the position measurement), at this instant's T (a log's Δt may vary)."""
+    alpha, beta = kalata_gains(f[3], f[4], dt)
+    alpha_beta_step(alpha, beta, k, dt, x, q, dq)
 
 
 @kernel

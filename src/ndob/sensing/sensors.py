@@ -265,8 +265,8 @@ class VelocityEstimator(SensorStage):
             )
         if code == 4:
             floats = np.array([*head, self.acceleration_std, self.position_std])
-            return Packed(floats, np.array([code, 1]), state=2 * n + 2)
-        state = {0: n, 1: 2 * n + 1, 3: 2 * n}[code]
+            return Packed(floats, np.array([code, 1]), state=2 * n)
+        state = {0: n, 1: 2 * n, 3: 2 * n}[code]
         return Packed(np.array(head), np.array([code, 1]), state=state)
 
     def tracker_gains(self, period: float) -> tuple[float, float]:
