@@ -65,7 +65,7 @@ joint_names = {names!r}
 
 [time]
 column = "t"
-{extra_time}
+{extra_time if "base" in extra_time else 'base = "stamps"' + chr(10) + extra_time}
 
 [q]
 columns = {[f"q{k}" for k in range(1, n + 1)]!r}
@@ -112,7 +112,7 @@ def test_csv_without_header_by_index_and_other_delimiter(tmp_path):
     np.savetxt(tmp_path / "raw.txt", table, delimiter=";", fmt="%.17g")
     mapping = {
         "log": {"file": "raw.txt", "header": False, "delimiter": ";", "joint_names": ["a", "b"]},
-        "time": {"column": 2},
+        "time": {"column": 2, "base": "stamps"},
         "q": {"columns": [3, 4]},
         "tau": {"columns": [0, 1]},
     }
@@ -132,7 +132,7 @@ def test_parquet_and_npz_round_trips(tmp_path):
     parquet = load_log(
         {
             "log": {"file": "log.parquet", "format": "parquet", "joint_names": ["a", "b"]},
-            "time": {"column": "time"},
+            "time": {"column": "time", "base": "stamps"},
             "q": {"columns": ["qa", "qb"]},
             "tau": {"columns": [3, 4]},
         },
@@ -145,7 +145,7 @@ def test_parquet_and_npz_round_trips(tmp_path):
     npz = load_log(
         {
             "log": {"file": "log.npz", "format": "npz", "joint_names": ["a", "b"]},
-            "time": {"array": "t"},
+            "time": {"array": "t", "base": "stamps"},
             "q": {"array": "q"},
             "dq": {"array": "dq"},
             "tau": {"array": "both", "columns": [0, 1]},
@@ -171,7 +171,7 @@ def test_time_units_convert_exactly(tmp_path, unit, factor):
     log = load_log(
         {
             "log": {"file": "log.npz", "format": "npz", "joint_names": ["a"]},
-            "time": {"array": "t", "unit": unit},
+            "time": {"array": "t", "unit": unit, "base": "stamps"},
             "q": {"array": "q"},
             "tau": {"array": "tau"},
         },
@@ -193,7 +193,7 @@ def test_degrees_and_motor_current_convert_exactly(tmp_path):
     log = load_log(
         {
             "log": {"file": "log.npz", "format": "npz", "joint_names": ["a", "b"]},
-            "time": {"array": "t"},
+            "time": {"array": "t", "base": "stamps"},
             "q": {"array": "q", "unit": "deg"},
             "dq": {"array": "dq", "unit": "deg/s"},
             "tau": {"array": "i", "unit": "A", "gains": gains},
@@ -370,7 +370,7 @@ def test_lengths_that_differ(tmp_path):
         load_log(
             {
                 "log": {"file": "log.npz", "format": "npz", "joint_names": ["a", "b"]},
-                "time": {"array": "t"},
+                "time": {"array": "t", "base": "stamps"},
                 "q": {"array": "q"},
                 "tau": {"array": "tau"},
             },
@@ -417,7 +417,7 @@ def test_mapping_errors_name_the_file_and_key(tmp_path, edit, match):
 def test_read_mapping_records_the_model(tmp_path):
     file = _write_toml(
         tmp_path / "m.toml",
-        '[log]\nfile = "x.csv"\nurdf = "arm.urdf"\n[time]\ncolumn = 0\n[q]\ncolumns = [1]\n'
+        '[log]\nfile = "x.csv"\nurdf = "arm.urdf"\n[time]\ncolumn = 0\nbase = "stamps"\n[q]\ncolumns = [1]\n'
         "[tau]\ncolumns = [2]\n",
     )
     spec = read_mapping(file)
@@ -615,7 +615,7 @@ def test_arrays_of_another_width_than_the_joints(tmp_path):
         load_log(
             {
                 "log": {"file": "log.npz", "format": "npz", "joint_names": ["a", "b", "c"]},
-                "time": {"array": "t"},
+                "time": {"array": "t", "base": "stamps"},
                 "q": {"array": "q"},
                 "tau": {"array": "tau"},
             },

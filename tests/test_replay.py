@@ -49,7 +49,11 @@ def closed_loop(model: Scara, observer: ndob.contracts.Observer) -> ndob.results
 
 
 def log_of(result: ndob.results.SimulationResult, names: tuple[str, ...]) -> RobotLog:
-    return RobotLog(result.t, result.q, result.tau, names, dq=result.dq, source="simulation")
+    # The loop's control period (SimulationSettings' 1 ms): a simulated log knows its period.
+    period = float(result.t[1] - result.t[0])
+    return RobotLog(
+        result.t, result.q, result.tau, names, dq=result.dq, source="simulation", period=period
+    )
 
 
 @pytest.mark.parametrize("kind", OBSERVER_KINDS)
@@ -149,7 +153,7 @@ def test_report_statistics_are_per_joint_rms_max_and_quantile(scara: Scara) -> N
 def _log(n: int = 4, dq: bool = True) -> RobotLog:
     t = np.arange(5) * 1e-3
     q = np.zeros((5, n))
-    return RobotLog(t, q, q, tuple(f"j{k}" for k in range(n)), dq=q if dq else None)
+    return RobotLog(t, q, q, tuple(f"j{k}" for k in range(n)), dq=q if dq else None, period=1e-3)
 
 
 @pytest.mark.parametrize(

@@ -44,6 +44,7 @@ file = "arm.csv"
 joint_names = ["q1", "q2"]
 [time]
 column = "t"
+base = "stamps"
 rate = 1000.0
 repeat_signals = ["q", "tau"]
 [q]

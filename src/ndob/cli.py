@@ -200,6 +200,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         from ndob.logs.replay_detect import detect_contacts
 
         watched = {k: spec.observers[k] for k in spec.detection.observers}
+        # The same observers as on the log itself: tuned for its period, not the rest log's.
+        tuned = result.metadata["tuning_period"]
         calibration = {
             label: replay(
                 log,
@@ -207,7 +209,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
                 watched,
                 bandwidth=spec.bandwidth,
                 velocity=spec.velocity,
-                period=spec.period,
+                period=tuned,
             )
             for label, log in (spec.calibration or {}).items()
         }
