@@ -7,8 +7,10 @@ For the 7-joint Panda (bundled URDF), per update, best of `--repeat`:
 - baseline: `Observer.step(state, sample, tau, dt)` + `Observer.estimate(state, sample, dt)`
   from Python, a `Sample` per instant (the only online use before `ndob.online`);
 - `Estimator.update(q, dq, tau)` from Python (targets: ≤ 5 µs momentum, ≤ 10 µs paper);
-- the compiled step inside a compiled loop: the replay loop's time per sample over a log
-  of `--updates` samples (target ≤ 1 µs), the same model evaluations and kernels.
+- the compiled step inside a compiled loop: the compiled replay loop's time per sample
+  over a log of `--updates` samples (target ≤ 1 µs), the same model evaluations and
+  kernels, called directly; then the whole `replay()` call per sample (its validation,
+  packing and result assembly included).
 
 Every row gives its ratio to the baseline of the same observer, measured in the same run.
 Then the real Panda log (21 s, `../shared/data/panda_excitation`, ticks time base) through
@@ -29,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from ndob.logs import RobotLog
-from ndob.logs.replay import replay
+from ndob.logs.replay import replay, replay_module
+from ndob.logs.replay_spec import pack_replay
 from ndob.models import load
 from ndob.observers import MomentumObserver, PaperObserver
 from ndob.online import Estimator
@@ -94,12 +97,21 @@ def observer_rows(
             update(rows_q[k], rows_dq[k], rows_tau[k])
 
     per_online = _best(online, repeat) / updates
-    replay(log, model, {label: observer})  # compiled before timing
-    per_loop = _best(lambda: replay(log, model, {label: observer}), repeat) / updates
+    spec = pack_replay(model, observer, None, label)
+    module = replay_module(spec, "compiled")
+    n = log.n_joints
+    arrays = (log.time, log.q, log.dq, log.tau, log.q, log.dq)
+    args = (spec.ints, spec.floats, spec.work(), *(np.ascontiguousarray(a) for a in arrays))
+    tail = (False, np.zeros((updates, 0)), np.zeros((updates, n)), np.zeros((updates, n)))
+    module.replay_loop(*args, *tail)  # compiled / loaded before timing
+    per_loop = _best(lambda: module.replay_loop(*args, *tail), repeat) / updates
+    replay(log, model, {label: observer})
+    per_call = _best(lambda: replay(log, model, {label: observer}), repeat) / updates
     return [
         (f"{label}: Observer.step + estimate (baseline)", per_base, 1.0),
         (f"{label}: Estimator.update from Python", per_online, per_online / per_base),
         (f"{label}: compiled step in a compiled loop", per_loop, per_loop / per_base),
+        (f"{label}: whole replay() call, per sample", per_call, per_call / per_base),
     ]
 
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from ndob.contracts import CTDQ, MOM, SAMPLE_ROWS, fill_model_rows
+from ndob.contracts import CTDQ, GRAV, MOM, SAMPLE_ROWS, fill_model_rows
 from ndob.disturbances import SigmoidFriction
 from ndob.errors import ConfigError, ShapeError
 from ndob.logs import RobotLog
@@ -26,11 +26,11 @@ from ndob.scenario.load import fill
 from ndob.scenario.schema import kind_spec
 from ndob.sensing import VelocityEstimator
 
-# ---- M q̇ and Cᵀ q̇: every model family, against its own M and C ----
+# ---- M q̇, Cᵀ q̇ and G: every model family, against its own M, C and G ----
 
 
 @pytest.mark.parametrize("name", ["scara", "planar2r", "panda", "ur5"])
-def test_momentum_rows_equal_m_dq_and_c_transposed_dq(name):
+def test_momentum_rows_equal_m_dq_c_transposed_dq_and_g(name):
     model = load(name)
     rng = np.random.default_rng(5)
     n = model.n_joints
@@ -43,14 +43,16 @@ def test_momentum_rows_equal_m_dq_and_c_transposed_dq(name):
         scale = max(1.0, float(np.abs(mass).max()) * float(np.abs(dq).max()))
         np.testing.assert_allclose(s[MOM], mass @ dq, rtol=0, atol=1e-12 * scale)
         np.testing.assert_allclose(s[CTDQ], coriolis.T @ dq, rtol=0, atol=1e-12 * scale)
-        p, c = model.momentum_terms(q, dq)
+        np.testing.assert_array_equal(s[GRAV], model.gravity(q))
+        p, c, g = model.momentum_terms(q, dq)
         np.testing.assert_array_equal(p, s[MOM])
         np.testing.assert_array_equal(c, s[CTDQ])
+        np.testing.assert_array_equal(g, s[GRAV])
 
 
 def test_momentum_observers_ask_for_the_momentum_rows_not_the_matrices():
     for cls in (MomentumObserver, KalmanDisturbanceObserver):
-        assert cls.needs == frozenset({"momentum", "gravity"})
+        assert cls.needs == frozenset({"momentum"})
 
 
 def test_the_momentum_observer_step_matches_its_equation_written_with_matrices():

@@ -61,7 +61,8 @@ def _assert_matches_pinocchio(model: pin.Model, frames: list[int], rng: np.rando
         _assert_close(tree.gravity(q), pin.computeGeneralizedGravity(model, data, pq), "gravity")
         coriolis = pin.computeCoriolisMatrix(model, data, pq, dq)
         _assert_close(tree.coriolis_matrix(q, dq), coriolis, "Coriolis matrix")
-        momentum, transposed = tree.momentum_terms(q, dq)
+        momentum, transposed, grav = tree.momentum_terms(q, dq)
+        np.testing.assert_array_equal(grav, tree.gravity(q))
         _assert_close(momentum, mass @ dq, "M q̇ of momentum_terms")
         _assert_close(transposed, coriolis.T @ dq, "Cᵀ q̇ of momentum_terms")
         pin.forwardKinematics(model, data, pq)
@@ -218,7 +219,8 @@ def test_momentum_terms_with_armature_match_pinocchio():
         mass = pin.crba(model, data, pq).copy()
         mass = np.triu(mass) + np.triu(mass, 1).T
         coriolis = pin.computeCoriolisMatrix(model, data, pq, dq)
-        momentum, transposed = tree.momentum_terms(q, dq)
+        momentum, transposed, grav = tree.momentum_terms(q, dq)
+        np.testing.assert_array_equal(grav, tree.gravity(q))
         _assert_close(momentum, mass @ dq, "M q̇ with armature")
         _assert_close(transposed, coriolis.T @ dq, "Cᵀ q̇ with armature")
 
@@ -258,7 +260,8 @@ def test_properties(case):
         christoffel = 0.5 * (dm.transpose(1, 2, 0) + dm.transpose(1, 0, 2) - dm) @ dq
         assert np.abs(christoffel - coriolis).max() <= 1e-7 * scale
         # ṗ = M q̈ + Ṁ q̇: at q̈ = 0, Cᵀ q̇ = Ṁ q̇ − C q̇ (central differences of M).
-        momentum, transposed = tree.momentum_terms(q, dq)
+        momentum, transposed, grav = tree.momentum_terms(q, dq)
+        np.testing.assert_array_equal(grav, tree.gravity(q))
         np.testing.assert_allclose(momentum, mass @ dq, rtol=0, atol=1e-12 * scale)
         assert np.abs(transposed - (mass_dot @ dq - coriolis @ dq)).max() <= 1e-6 * scale
 

@@ -24,7 +24,7 @@ the signals. n is the number of joints; every array argument is float64 unless s
 | `mass_and_bias(f, i, ws, q, dq, M, out)`       | both at one state                        |
 | `gravity(f, i, ws, q, out)`                    | G (n)                                    |
 | `coriolis_matrix(f, i, ws, q, dq, C)`          | C (n, n), Christoffel: Ṁ − 2C skew       |
-| `momentum_terms(f, i, ws, q, dq, p, c)`        | p ← M q̇ and c ← Cᵀ q̇ (n each), for momentum observers |
+| `momentum_terms(f, i, ws, q, dq, p, c, g)`     | p ← M q̇, c ← Cᵀ q̇, g ← G (n each), for momentum observers |
 | `solve_mass(f, i, ws, A, b)`                   | b ← A⁻¹ b for A with M's sparsity (A destroyed) |
 | `forward_dynamics(f, i, ws, q, dq, force, acc, bias)` | acc ← M⁻¹(force − C q̇ − G), bias ← C q̇ + G (`mass_and_bias`, then `solve_mass`) |
 | `frame_jacobian(f, i, ws, q, slot, J)`         | J (6, n) of frame `slot`, [v; ω], base axes |
@@ -65,9 +65,9 @@ rows of `out` (3, n); `breakpoints(t_end)` (Python) lists the times where they j
     mats  (2, n, n): MASS = M(q) and CORIOLIS = C(q, q̇) of that model.
 
 Only the evaluations a class lists in `needs` ("mass_matrix", "bias", "gravity",
-"coriolis", "momentum": the rows MOM and CTDQ) are filled in; the others hold stale
-numbers. A component asks for the least it reads: a momentum observer needs M q̇ and Cᵀ q̇,
-which a tree evaluates in O(n) without forming M or C.
+"coriolis", "momentum": the rows MOM, CTDQ and GRAV) are filled in; the others hold stale
+numbers. A component asks for the least it reads: a momentum observer needs M q̇, Cᵀ q̇
+and G, which a tree evaluates in O(n) without forming M or C.
 
 **Observers** (`Observer`): a state x of `state` entries and, at every control instant
 t_k = k dt (dt the control period),
@@ -270,15 +270,17 @@ class Model(_Kinded, ABC):
         )
         return out
 
-    def momentum_terms(self, q: ArrayLike, dq: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """(M(q) q̇, C(q, q̇)ᵀ q̇), each (n,): what a momentum observer reads of its model."""
+    def momentum_terms(
+        self, q: ArrayLike, dq: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(M(q) q̇, C(q, q̇)ᵀ q̇, G(q)), each (n,): what a momentum observer reads."""
         p, n = self._packed, self.n_joints
-        momentum, transposed = np.zeros(n), np.zeros(n)
+        momentum, transposed, grav = np.zeros(n), np.zeros(n), np.zeros(n)
         self._kern().momentum_terms(
             p.floats, p.ints, _work(p.workspace), self._q(q), self._q(dq, "dq"), momentum,
-            transposed,
+            transposed, grav,
         )  # fmt: skip
-        return momentum, transposed
+        return momentum, transposed, grav
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """6×n geometric Jacobian of the tool point in base axes, rows [v; ω]."""
@@ -373,12 +375,12 @@ def fill_model_rows(model: Model, needs: frozenset[str], s: FloatArray, mats: Fl
         k.mass_matrix(p.floats, p.ints, ws, q, mats[MASS])
     elif "bias" in needs:
         k.bias_forces(p.floats, p.ints, ws, q, dq, s[BIAS])
-    if "gravity" in needs:
+    if "momentum" in needs:  # G comes with it (the loop's order, `engine.compose`)
+        k.momentum_terms(p.floats, p.ints, ws, q, dq, s[MOM], s[CTDQ], s[GRAV])
+    elif "gravity" in needs:
         k.gravity(p.floats, p.ints, ws, q, s[GRAV])
     if "coriolis" in needs:
         k.coriolis_matrix(p.floats, p.ints, ws, q, dq, mats[CORIOLIS])
-    if "momentum" in needs:
-        k.momentum_terms(p.floats, p.ints, ws, q, dq, s[MOM], s[CTDQ])
 
 
 class Disturbance(_Kinded, ABC):

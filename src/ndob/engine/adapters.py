@@ -98,10 +98,13 @@ class ProtocolModel(Model):
             bias[:] = m.bias_forces(np.array(q), np.array(dq))
             acc[:] = np.linalg.solve(m.mass_matrix(np.array(q)), np.array(force) - bias)
 
-        def momentum_terms(f: Any, i: Any, ws: Any, q: Any, dq: Any, p: Any, c: Any) -> None:
+        def momentum_terms(
+            f: Any, i: Any, ws: Any, q: Any, dq: Any, p: Any, c: Any, g: Any
+        ) -> None:
             qv, dqv = np.array(q), np.array(dq)
             p[:] = m.mass_matrix(qv) @ dqv
             c[:] = m.coriolis_matrix(qv, dqv).T @ dqv
+            g[:] = m.gravity(qv)
 
         return ModelKernels(
             mass_matrix, bias_forces, mass_and_bias, gravity, coriolis_matrix, solve_mass,

@@ -191,15 +191,16 @@ def _check_model(report: _Report, model: Any, rng: np.random.Generator, samples:
         report.close("mass_and_bias vs mass_matrix", m2, mass)
         report.close("mass_and_bias vs bias_forces", b2, bias)
         report.close("C q̇ + G vs bias_forces", cor @ dq + grav, bias, 1e-10)
-        (mom, ctdq), _ = _call(
+        (mom, ctdq, g2), _ = _call(
             report,
             "momentum_terms",
             *_both(k, "momentum_terms"),
-            [p.floats, p.ints, ws, q, dq, np.zeros(n), np.zeros(n)],
-            [5, 6],
+            [p.floats, p.ints, ws, q, dq, np.zeros(n), np.zeros(n), np.zeros(n)],
+            [5, 6, 7],
         )
         report.close("momentum_terms p vs M q̇", mom, mass @ dq, 1e-10)
         report.close("momentum_terms vs Cᵀ q̇", ctdq, cor.T @ dq, 1e-10)
+        report.close("momentum_terms vs gravity", g2, grav)
         (sol,), _ = _call(
             report,
             "solve_mass",

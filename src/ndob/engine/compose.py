@@ -122,14 +122,15 @@ def _model_block(lines: list[str], index: int, needs: frozenset[str], s: str, m:
         lines.append(f"    {_alias(index, 'mass_matrix')}({v}, {s}[Q], {m}[MASS])")
     elif "bias" in needs:
         lines.append(f"    {_alias(index, 'bias_forces')}({v}, {s}[Q], {s}[DQ], {s}[BIAS])")
-    if "gravity" in needs:
+    if "momentum" in needs:  # G comes with it: one placement of the bodies for both
+        lines.append(
+            f"    {_alias(index, 'momentum_terms')}({v}, {s}[Q], {s}[DQ], {s}[MOM], {s}[CTDQ], "
+            f"{s}[GRAV])"
+        )
+    elif "gravity" in needs:
         lines.append(f"    {_alias(index, 'gravity')}({v}, {s}[Q], {s}[GRAV])")
     if "coriolis" in needs:
         lines.append(f"    {_alias(index, 'coriolis_matrix')}({v}, {s}[Q], {s}[DQ], {m}[CORIOLIS])")
-    if "momentum" in needs:
-        lines.append(
-            f"    {_alias(index, 'momentum_terms')}({v}, {s}[Q], {s}[DQ], {s}[MOM], {s}[CTDQ])"
-        )
 
 
 def _observer_and_sensors(

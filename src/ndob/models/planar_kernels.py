@@ -175,11 +175,12 @@ def forward_dynamics(f, i, ws, q, dq, force, acc, bias):  # type: ignore[no-unty
 
 
 @kernel
-def momentum_terms(f, i, ws, q, dq, p, ctdq):  # type: ignore[no-untyped-def]
-    """p ← M q̇ and ctdq ← Cᵀ q̇ from this model's `mass_matrix` and `coriolis_matrix` (ws: n²)."""
+def momentum_terms(f, i, ws, q, dq, p, ctdq, g):  # type: ignore[no-untyped-def]
+    """p ← M q̇, ctdq ← Cᵀ q̇ and g ← G from this model's own kernels (ws: n²)."""
     n = q.shape[0]
     A = ws[: n * n].reshape((n, n))
     mass_matrix(f, i, ws, q, A)
     linalg.matvec(A, dq, p)
     coriolis_matrix(f, i, ws, q, dq, A)
     linalg.matvec_transposed(A, dq, ctdq)
+    gravity(f, i, ws, q, g)

@@ -226,11 +226,12 @@ def add_frame_wrench(f, i, ws, q, slot, w, out):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def momentum_terms(f, i, ws, q, dq, p, ctdq):  # type: ignore[no-untyped-def]
-    """p ← M q̇ and ctdq ← Cᵀ q̇ from this model's `mass_matrix` and `coriolis_matrix` (ws: 16)."""
+def momentum_terms(f, i, ws, q, dq, p, ctdq, g):  # type: ignore[no-untyped-def]
+    """p ← M q̇, ctdq ← Cᵀ q̇ and g ← G from this model's own kernels (ws: 16)."""
     n = 4
     A = ws[: n * n].reshape((n, n))
     mass_matrix(f, i, ws, q, A)
     matvec(A, dq, p)
     coriolis_matrix(f, i, ws, q, dq, A)
     matvec_transposed(A, dq, ctdq)
+    gravity(f, i, ws, q, g)

@@ -11,7 +11,7 @@ Pinocchio's constant `Model` plus reusable `Data`: here `TreeArrays` plus a scra
 | `mass_matrix_and_bias(floats, ints, ws, q, dq, M, out)`  | both, sharing one forward kinematics  |
 | `gravity(floats, ints, ws, q, out)`                      | G(q), `computeGeneralizedGravity`     |
 | `coriolis_matrix(floats, ints, ws, q, dq, C)`            | `computeCoriolisMatrix` (Christoffel) |
-| `momentum_terms(floats, ints, ws, q, dq, p, c)`          | p = M q̇, c = Cᵀ q̇ in O(n)           |
+| `momentum_terms(floats, ints, ws, q, dq, p, c, g)`       | M q̇, Cᵀ q̇ and G in O(n)             |
 | `frame_jacobian(floats, ints, ws, q, slot, J)`           | 6 × n `computeFrameJacobian`, LWA     |
 | `frame_placement(floats, ints, ws, q, slot, T)`          | 4 × 4 pose of `frames[slot]`          |
 | `add_frame_wrench(floats, ints, ws, q, slot, w, out)`    | out += J(q)ᵀ w, w = (f, m) at frame   |
@@ -281,14 +281,15 @@ class TreeDynamics:
         )
         return out
 
-    def momentum_terms(self, q: ArrayLike, dq: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """(M(q) q̇, C(q, q̇)ᵀ q̇), each (n,), by the O(n) recursion of `momentum_terms`."""
-        p, c = np.empty(self.n), np.empty(self.n)
+    def momentum_terms(
+        self, q: ArrayLike, dq: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(M(q) q̇, C(q, q̇)ᵀ q̇, G(q)), each (n,), by the O(n) `momentum_terms`."""
+        p, c, g = np.empty(self.n), np.empty(self.n), np.empty(self.n)
         a = self.arrays
-        momentum_terms(
-            a.floats, a.ints, a.workspace(), self._vector(q, "q"), self._vector(dq, "dq"), p, c
-        )
-        return p, c
+        qv, dqv = self._vector(q, "q"), self._vector(dq, "dq")
+        momentum_terms(a.floats, a.ints, a.workspace(), qv, dqv, p, c, g)
+        return p, c, g
 
     def frame_jacobian(self, q: ArrayLike, slot: int = 0) -> FloatArray:
         """6 × n Jacobian of frame slot `slot`, rows (v; ω) in base axes."""

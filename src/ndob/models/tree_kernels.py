@@ -317,18 +317,10 @@ def mass_matrix_and_bias(floats, ints, ws, q, dq, M, out):  # type: ignore[no-un
     _crba(floats, ints, ws, M)
 
 
-@_kernel
-def gravity(floats, ints, ws, q, out):  # type: ignore[no-untyped-def]
-    """out[:] ← G(q) = ∂U/∂q, Pinocchio's `computeGeneralizedGravity`.
-
-    RNEA with q̇ = q̈ = 0 (Featherstone 2008, §5.3): each body's force is I_i (−g, 0) =
-    (−m_i g, −h_i × g), so τ_k = S_kᵀ (−M_k^c g, −h_k^c × g) with the subtree's mass M_k^c
-    and first moment h_k^c summed leaf to root.
-    """
+@_inline
+def _gravity_pass(floats, ints, ws, out):  # type: ignore[no-untyped-def]
+    """out ← G from the placed bodies' m and h (summed into their parents: destroyed)."""
     n = ints[I_N]
-    for i in range(n):
-        _place(floats, ints, ws, q, i)
-        _body_inertia(floats, ws, i, False)
     gx, gy, gz = floats[F_GRAVITY], floats[F_GRAVITY + 1], floats[F_GRAVITY + 2]
     for k in range(n - 1, -1, -1):
         w = W_STRIDE * k
@@ -344,6 +336,21 @@ def gravity(floats, ints, ws, q, out):  # type: ignore[no-untyped-def]
         parent = ints[I_HEAD + 2 * k]
         if parent >= 0:
             _add(ws, wi, W_STRIDE * parent + W_INERTIA, 4)
+
+
+@_kernel
+def gravity(floats, ints, ws, q, out):  # type: ignore[no-untyped-def]
+    """out[:] ← G(q) = ∂U/∂q, Pinocchio's `computeGeneralizedGravity`.
+
+    RNEA with q̇ = q̈ = 0 (Featherstone 2008, §5.3): each body's force is I_i (−g, 0) =
+    (−m_i g, −h_i × g), so τ_k = S_kᵀ (−M_k^c g, −h_k^c × g) with the subtree's mass M_k^c
+    and first moment h_k^c summed leaf to root.
+    """
+    n = ints[I_N]
+    for i in range(n):
+        _place(floats, ints, ws, q, i)
+        _body_inertia(floats, ws, i, False)
+    _gravity_pass(floats, ints, ws, out)
 
 
 @_kernel
@@ -456,8 +463,10 @@ def coriolis_matrix(floats, ints, ws, q, dq, C):  # type: ignore[no-untyped-def]
 
 
 @_kernel
-def momentum_terms(floats, ints, ws, q, dq, p, ctdq):  # type: ignore[no-untyped-def]
-    """p[:] ← M(q) q̇ and ctdq[:] ← C(q, q̇)ᵀ q̇ (Christoffel C) in O(n), forming neither.
+def momentum_terms(floats, ints, ws, q, dq, p, ctdq, g):  # type: ignore[no-untyped-def]
+    """p[:] ← M(q) q̇, ctdq[:] ← C(q, q̇)ᵀ q̇ (Christoffel C) and g[:] ← G(q) in O(n),
+    forming neither M nor C: what a momentum observer reads, from one placement of the
+    bodies (G by `gravity`'s pass).
 
     With the momentum of each body h_i = I_i v_i and the subtree sums F_j = Σ h_i over
     the bodies i that joint j carries (base coordinates, one origin: plain sums),
@@ -469,7 +478,7 @@ def momentum_terms(floats, ints, ws, q, dq, p, ctdq):  # type: ignore[no-untyped
     and ḣ_i = İ_i v_i + I_i a_i = v_i ×* I_i v_i + I_i a_i (İ = v ×* I − I v×, Featherstone
     2008, §2.13; a_i the velocity-product acceleration) is the RNEA force without gravity,
     whose projections sum to C q̇. With Ṁ = C + Cᵀ (the Christoffel form) what remains,
-    Ṡ_jᵀ F_j, is Cᵀ q̇. Neither C's constant armature nor gravity enters.
+    Ṡ_jᵀ F_j, is Cᵀ q̇. Neither the (constant) armature nor gravity enters it.
     """
     n = ints[I_N]
     for i in range(n):
@@ -492,6 +501,7 @@ def momentum_terms(floats, ints, ws, q, dq, p, ctdq):  # type: ignore[no-untyped
         parent = ints[I_HEAD + 2 * i]
         if parent >= 0:
             _add(ws, w + W_FORCE, W_STRIDE * parent + W_FORCE, 6)
+    _gravity_pass(floats, ints, ws, g)
 
 
 @_kernel

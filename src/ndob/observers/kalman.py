@@ -164,7 +164,7 @@ class KalmanDisturbanceObserver(Observer):
 
     error_order: ClassVar[int] = 2
     kernels = ObserverKernels(kalman_initial, kalman_estimate, kalman_update)
-    needs: ClassVar[frozenset[str]] = frozenset({"momentum", "gravity"})
+    needs: ClassVar[frozenset[str]] = frozenset({"momentum"})
 
     def __post_init__(self) -> None:
         model = require_model(self.model, "KalmanDisturbanceObserver model")

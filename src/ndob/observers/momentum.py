@@ -46,7 +46,7 @@ class MomentumObserver(Observer):
     kernels = ObserverKernels(
         _k.momentum_initial, _k.momentum_estimate, _k.momentum_update, _k.momentum_derivative
     )
-    needs: ClassVar[frozenset[str]] = frozenset({"momentum", "gravity"})
+    needs: ClassVar[frozenset[str]] = frozenset({"momentum"})
     error_order: ClassVar[int] = 1
 
     @classmethod

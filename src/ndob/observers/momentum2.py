@@ -106,7 +106,7 @@ _KERNELS = ObserverKernels(
     sliding_momentum_update,
     sliding_momentum_derivative,
 )
-_NEEDS: frozenset[str] = frozenset({"momentum", "gravity"})
+_NEEDS: frozenset[str] = frozenset({"momentum"})
 
 
 # ---- validation shared by both classes ----
