@@ -269,3 +269,40 @@ def test_sigmoid_friction_is_gaz_et_al_form_and_opposes_motion():
         SigmoidFriction((-1.0,), (1.0,), (0.0,))
     with pytest.raises(ConfigError, match="one entry per joint"):
         SigmoidFriction((1.0, 2.0), (1.0, 2.0, 3.0), (0.0,))
+
+
+# ---- replays whose sampled recursion is unstable are refused, not returned ----
+
+
+def _one_joint_log(count: int = 400, period: float = 1e-3) -> tuple[object, RobotLog]:
+    from ndob.models import planar_nr
+
+    model = planar_nr(1, gravity_in_plane=False)
+    t = np.arange(count) * period
+    q = 0.2 * np.sin(2.0 * t)[:, None]
+    dq = 0.4 * np.cos(2.0 * t)[:, None]
+    log = RobotLog(t, q, np.zeros_like(q), model.joint_names, dq=dq, period=period)
+    return model, log
+
+
+def test_the_paper_observers_euler_update_is_refused_where_the_log_makes_it_unstable():
+    from ndob.observers import PaperObserver
+
+    model, log = _one_joint_log()
+    inertia = float(model.mass_matrix(np.zeros(1))[0, 0])
+    # One joint of constant inertia m: e_(k+1) = (1 − T α / m) e_k, stable iff T α / m < 2.
+    unstable = PaperObserver(model, 2.5 * inertia / 1e-3, 1.0, discretization="euler")
+    with pytest.raises(ConfigError, match=r"forward Euler .* grows by 10\^.*reaches 2\.5"):
+        replay(log, model, {"p": unstable}, path="interpreted")
+    stable = PaperObserver(model, 1.5 * inertia / 1e-3, 1.0, discretization="euler")
+    assert np.all(np.isfinite(replay(log, model, {"p": stable}, path="interpreted").tau_hat["p"]))
+    implicit = PaperObserver(model, 2.5 * inertia / 1e-3, 1.0, discretization="implicit")
+    assert np.all(np.isfinite(replay(log, model, {"p": implicit}).tau_hat["p"]))
+
+
+def test_an_estimate_that_grows_without_bound_is_refused_before_it_overflows():
+    model, log = _one_joint_log(count=200)
+    # K T = 3: r_(k+1) − τ_d = (1 − K T)(r_k − τ_d) doubles the error every step.
+    observer = MomentumObserver.create(model, 3.0 / 1e-3)
+    with pytest.raises(ConfigError, match=r"diverged on the log .* \|τ̂\| passes .* at row"):
+        replay(log, model, {"m": observer}, path="interpreted")

@@ -139,6 +139,27 @@ def _check_velocity(log: RobotLog, velocity: SensorStage | None) -> None:
         )
 
 
+#: |τ̂| beyond this many times (1 + the largest |τ| of the log) is a diverged recursion.
+DIVERGED = 1e6
+
+
+def _check_bounded(
+    name: str, observer: Observer, out: np.ndarray, tau: np.ndarray, time: np.ndarray, source: str
+) -> None:
+    """Refuse an estimate that grew without bound while staying finite (an unstable sampled
+    recursion): no disturbance is a million times the largest torque the arm applied."""
+    bound = DIVERGED * (1.0 + float(np.max(np.abs(tau))))
+    beyond = np.flatnonzero(np.max(np.abs(out), axis=1) > bound)
+    if beyond.size:
+        row = int(beyond[0])
+        raise ConfigError(
+            f"observer {name!r} ({type(observer).__name__}) diverged on the log {source}: "
+            f"|τ̂| passes {bound:.3g} N·m ({DIVERGED:g} × (1 + the largest |τ|)) at row {row} "
+            f"(t = {time[row]:g} s): its sampled update is unstable at this log's Δt; lower "
+            "its bandwidth or gains"
+        )
+
+
 def _series(value: Any, shape: tuple[int, int], name: str) -> np.ndarray:
     arr = np.ascontiguousarray(value, dtype=float)
     if arr.shape != shape:
@@ -224,6 +245,9 @@ def replay(
     dq_used = np.zeros((count, n)) if log.dq is None else dq
     paths: dict[str, str] = {}
     for name, observer in built.items():
+        check = getattr(observer, "check_replay", None)
+        if check is not None:  # an update that the log's own Δt and states make unstable
+            check(q, np.diff(time), time)
         spec = pack_replay(model, observer, velocity, name)
         reason = spec.compiled_reason()
         how = ("compiled" if reason is None else "interpreted") if path == "auto" else path
@@ -240,6 +264,7 @@ def replay(
                 f"{log.source}: its state is not finite after row {row} (t = {time[row]:g} s); "
                 "lower its bandwidth or check the log's units"
             )
+        _check_bounded(name, observer, out, tau, time, log.source)
         estimates[name] = out
         paths[name] = how if reason is None else f"{how} ({reason})"
     metadata = {

@@ -282,6 +282,38 @@ class PaperObserver(Observer):
         _k.paper_initial, _k.paper_estimate, _k.paper_update, _k.paper_derivative
     )
 
+    def check_replay(self, q: FloatArray, dt: FloatArray, time: FloatArray) -> None:
+        """Refuse a log on which the forward-Euler update is unstable. Its error obeys
+        e_(k+1) ≈ (I − Δt_k α M⁻¹(q_k)) e_k, which scales a mode of M by at most
+        g_k = max |1 − Δt_k α / λ(M(q_k))|; a rare long Δt (a skipped tick) can make one
+        g_k > 1 harmlessly, so the check is on the growth over any stretch of the log,
+        Π g_k, refused beyond 10⁶ ("implicit" is stable at any α and is not checked)."""
+        if self.discretization != "euler" or q.shape[0] < 2:
+            return
+        masses = np.array([self.model.mass_matrix(row) for row in q[:-1]])
+        eig = np.linalg.eigvalsh(masses)
+        ratio = self.alpha * dt[:, None] / eig
+        log_gain = np.log(np.max(np.abs(1.0 - ratio), axis=1))
+        best, begin, run, run_begin, stop = -np.inf, 0, 0.0, 0, 0
+        for k, value in enumerate(log_gain):  # the stretch of largest growth (Kadane)
+            if run <= 0.0:
+                run, run_begin = 0.0, k
+            run += float(value)
+            if run > best:
+                best, begin, stop = run, run_begin, k
+        if best <= math.log(1e6):
+            return
+        worst = begin + int(np.argmax(ratio[begin : stop + 1, 0]))
+        limit = 2.0 * eig[worst, 0] / dt[worst]
+        raise ConfigError(
+            f"the paper's observer with forward Euler (α = {self.alpha:g}) is unstable on this "
+            f"log: its error recursion e_(k+1) = (I − Δt α M⁻¹(q)) e_k grows by "
+            f"10^{best / math.log(10):.3g} between t = {time[begin]:g} and {time[stop + 1]:g} s, "
+            f"where Δt α / λ_min(M(q)) reaches {ratio[worst, 0]:.3g} (stable below 2; "
+            f"λ_min(M) = {eig[worst, 0]:.4g}, Δt = {dt[worst]:.4g} s); give α below "
+            f"{limit:.4g}, or discretization = 'implicit' (stable at any α)"
+        )
+
     def check_loop(self, law: Any, settings: Any, q0: FloatArray) -> None:
         """Refuse a sampled loop that this observer's discretisation makes unstable although
         the continuous-time loop is stable (`ndob.analysis.sampled`; computed torque with
