@@ -7,6 +7,8 @@
     ndob sweep SCENARIO.toml [--out DIR] ...   Monte Carlo and grid sweeps
     ndob compare SCENARIO.toml [--out DIR] ... observers side by side ([compare])
     ndob log-info MAPPING.toml | BAG_DIR        what a measured log holds (docs/data.md)
+    ndob replay LOG.toml --out DIR              observers over a measured log
+    ndob identify LOG.toml --out DIR            a model identified from a measured log
 
 Bad input exits with status 2 and a one-line message, never a traceback.
 """
@@ -213,6 +215,12 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from ndob.identify.cli import run_from_cli
+
+    return run_from_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="ndob",
@@ -305,6 +313,20 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", required=True, help="output directory")
     rp.add_argument("--no-figures", action="store_true", help="skip the figures")
     rp.set_defaults(func=_cmd_replay)
+
+    ident = sub.add_parser(
+        "identify",
+        help="identify inertial parameters, friction and offsets from a measured log: "
+        "report, model.urdf, friction.toml",
+    )
+    ident.add_argument(
+        "log",
+        help="identify TOML file ([log], [model], [split], [filter], [identify], [friction], "
+        "[consistency]; docs/identification.md)",
+    )
+    ident.add_argument("--out", required=True, help="output directory")
+    ident.add_argument("--no-figures", action="store_true", help="skip the figures")
+    ident.set_defaults(func=_cmd_identify)
     return parser
 
 

@@ -31,6 +31,12 @@ class ModelError(NdobError, ValueError):
     """A robot model cannot be built (missing file, unknown frame, malformed table)."""
 
 
+class IdentificationError(NdobError, ValueError):
+    """A log cannot identify what was asked: a joint that never moves, too few samples, a
+    rank-deficient regressor, a solver that failed. The message names the parameters the
+    data cannot see, or the solver's status; nothing is fitted silently."""
+
+
 class ArgumentTypeError(NdobError, TypeError):
     """An argument of the wrong kind (a plant that is None, a bare law where a controller is
     expected); the message says what was expected and how to get it."""
