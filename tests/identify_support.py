@@ -16,16 +16,21 @@ from ndob.models import PinocchioModel, load
 def perturbed_inertia(inertia: pin.Inertia, rng: np.random.Generator, spread: float) -> pin.Inertia:
     """Mass, centre of mass and principal moments each scaled by U(1 ± spread), the
     principal axes kept; resampled until the moments satisfy the triangle inequality, so the
-    body stays physically consistent (its pseudo-inertia positive definite)."""
+    body stays physically consistent (its pseudo-inertia positive definite). A degenerate
+    prior that never does (a rod, a DH table's zero moments) is scaled as a whole."""
     values, axes = np.linalg.eigh(inertia.inertia)
-    while True:
-        scaled = values * rng.uniform(1 - spread, 1 + spread, 3)
-        a, b, c = np.sort(scaled)
+    values = np.clip(values, 0.0, None)  # round-off below zero in a degenerate body
+    scaled = values * rng.uniform(1 - spread, 1 + spread)  # one factor keeps the prior's shape
+    for _ in range(1000):
+        trial = values * rng.uniform(1 - spread, 1 + spread, 3)
+        a, b, c = np.sort(trial)
         if a + b > c:
+            scaled = trial
             break
     mass = inertia.mass * rng.uniform(1 - spread, 1 + spread)
     com = inertia.lever * rng.uniform(1 - spread, 1 + spread, 3)
-    return pin.Inertia(mass, com, axes @ np.diag(scaled) @ axes.T)
+    rotational = axes @ np.diag(scaled) @ axes.T
+    return pin.Inertia(mass, com, 0.5 * (rotational + rotational.T))
 
 
 @dataclass(frozen=True)

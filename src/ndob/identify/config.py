@@ -16,6 +16,7 @@
     cutoff = 10.0                # Hz, zero-phase Butterworth on q, q̇ and τ alike
     order = 4                    # of the one-way filter (default 4)
     sweep = [5.0, 10.0, 20.0]    # cutoffs whose effect the report shows (default none)
+    trim = 0.3                   # s dropped at each end of the log (default 3 / cutoff)
 
     [identify]                   # defaults shown
     coulomb_epsilon = 0.01       # rad/s: s(q̇) = tanh(q̇/ε); 0 = sgn
@@ -68,6 +69,7 @@ FILTER = {
     "cutoff": F.positive(),
     "order": F.integer(4, low=1, high=8),
     "sweep": F.reals([]),
+    "trim": F.Field(None, "real", low=0.0),
 }
 IDENTIFY = {
     "coulomb_epsilon": F.nonnegative(0.01),
@@ -178,7 +180,7 @@ def parse_identify(raw: dict[str, Any], source: Path) -> IdentifyFile:
     if any(c <= 0 for c in filt["sweep"]):
         raise ConfigError(f"{where} [filter]: every sweep cutoff must be > 0 Hz")
     try:
-        spec = FilterSpec(float(filt["cutoff"]), int(filt["order"]))
+        spec = FilterSpec(float(filt["cutoff"]), int(filt["order"]), filt["trim"])
         split_ = Split(split["at"], split["fraction"], split["fit"], split["reverse"])
         options = IdentifyOptions(
             coulomb_epsilon=float(ident["coulomb_epsilon"]),

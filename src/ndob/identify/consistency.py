@@ -39,6 +39,7 @@ is ever tried silently.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,9 +53,9 @@ from ndob.identify.parameters import JOINT_GROUPS, FloatArray, Layout, min_eigen
 SOLVERS = ("clarabel", "scs")
 #: Tolerances tighter than the solvers' defaults (1e-8): the directions only the prior
 #: holds are flat next to the data's, and the defaults leave them loose.
-SOLVER_SETTINGS: dict[str, dict[str, float]] = {
+SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
-    "scs": {"eps_abs": 1e-9, "eps_rel": 1e-9},
+    "scs": {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200000},
 }
 #: Groups constrained to be ≥ 0 when they are free.
 NONNEGATIVE = ("armature", "viscous", "coulomb")
@@ -119,50 +120,55 @@ def _pseudo_inertia_expr(cp: object, pi: object) -> object:
     return 0.5 * (j + j.T)
 
 
+def _problem(
+    cp: Any,
+    reduced: tuple[FloatArray, FloatArray, int],
+    layout: Layout,
+    prior: FloatArray,
+    scales: FloatArray,
+    options: ConsistencyOptions,
+) -> tuple[Any, Any]:
+    """(a new cvxpy problem of the module docs, its variable u)."""
+    r, z, _ = reduced
+    u = cp.Variable(layout.size)
+    theta = prior + cp.multiply(scales, u)
+    offset = z - r @ prior
+    # ‖[R S u − z₀; √λ u]‖: a norm, not its square (module docs)
+    stacked = cp.hstack([(r * scales[None, :]) @ u - offset, np.sqrt(options.prior_weight) * u])
+    constraints = []
+    for i in range(layout.n_joints):
+        pi = theta[layout.body(i)]
+        constraints += [_pseudo_inertia_expr(cp, pi) >> 0, pi[0] >= options.min_link_mass]
+    if options.max_total_mass is not None:
+        masses = [theta[10 * i] for i in range(layout.n_joints)]
+        constraints.append(cp.sum(cp.hstack(masses)) <= options.max_total_mass)
+    nonnegative = [k for g in NONNEGATIVE for k in range(layout.size)[layout.group(g)]]
+    constraints.append(theta[nonnegative] >= 0)
+    return cp.Problem(cp.Minimize(cp.norm(stacked, 2)), constraints), u
+
+
 def consistent_fit(
     reduced: tuple[FloatArray, FloatArray, int],
     layout: Layout,
     prior: FloatArray,
     scales: FloatArray,
     options: ConsistencyOptions,
-    fixed: dict[int, float] | None = None,
 ) -> ConsistentFit:
-    """The semidefinite program of the module docs; `fixed`: θ_k held at given values."""
+    """The semidefinite program of the module docs (`reduced`: from `reduce`)."""
     import cvxpy as cp
 
-    r, z, _ = reduced
-    size = layout.size
-    fixed = dict(fixed or {})
-    u = cp.Variable(size)
-    theta = prior + cp.multiply(scales, u)
-    offset = z - r @ prior
-    # ‖[R S u − z₀; √λ u]‖: a norm, not its square (module docs)
-    stacked = cp.hstack([(r * scales[None, :]) @ u - offset, np.sqrt(options.prior_weight) * u])
-    objective = cp.norm(stacked, 2)
-    constraints = []
-    for i in range(layout.n_joints):
-        pi = theta[layout.body(i)]
-        constraints += [_pseudo_inertia_expr(cp, pi) >> 0, pi[0] >= options.min_link_mass]
-    if options.max_total_mass is not None:
-        constraints.append(
-            sum(theta[10 * i] for i in range(layout.n_joints)) <= options.max_total_mass
-        )
-    free_nonneg = [k for g in NONNEGATIVE for k in range(size)[layout.group(g)] if k not in fixed]
-    if free_nonneg:
-        constraints.append(theta[free_nonneg] >= 0)
-    if fixed:
-        keys = sorted(fixed)
-        values = np.array([(fixed[k] - prior[k]) / scales[k] for k in keys])
-        constraints.append(u[keys] == values)
-    problem = cp.Problem(cp.Minimize(objective), constraints)
     solver = {"clarabel": cp.CLARABEL, "scs": cp.SCS}[options.solver]
     start = time.perf_counter()
+    # a new problem for each attempt: cvxpy may keep a solver's state between solves
+    problem, u = _problem(cp, reduced, layout, prior, scales, options)
     status = _solve(cp, problem, solver, options.solver, SOLVER_SETTINGS[options.solver])
-    if status == "optimal_inaccurate":  # the tight tolerances were not reached: the defaults
+    if status == "optimal":
+        status = f"optimal at the tight tolerances {SOLVER_SETTINGS[options.solver]}"
+    elif status == "optimal_inaccurate":  # the tight tolerances were not reached
+        problem, u = _problem(cp, reduced, layout, prior, scales, options)
         status = _solve(cp, problem, solver, options.solver, {})
-        status = "optimal at the solver's default tolerances" if status == "optimal" else status
-    elif status == "optimal":
-        status = "optimal at tolerance 1e-10" if options.solver == "clarabel" else "optimal at 1e-9"
+        if status == "optimal":
+            status = "optimal at the solver's default tolerances (the tight ones were not reached)"
     seconds = time.perf_counter() - start
     if not status.startswith("optimal ") or u.value is None:
         raise IdentificationError(
@@ -171,15 +177,15 @@ def consistent_fit(
             "or check min_link_mass and max_total_mass)"
         )
     value = prior + scales * np.asarray(u.value)
-    for k, v in fixed.items():
-        value[k] = v
     return ConsistentFit(value, status, options.solver, seconds, min_eigenvalues(value, layout))
 
 
-def _solve(cp: Any, problem: Any, solver: Any, name: str, settings: dict[str, float]) -> str:
+def _solve(cp: Any, problem: Any, solver: Any, name: str, settings: dict[str, Any]) -> str:
     """Solve; the status, or an `IdentificationError` if the solver itself failed."""
     try:
-        problem.solve(solver=solver, **settings)
+        with warnings.catch_warnings():  # "may be inaccurate": the status says it, and is read
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=solver, **settings)
     except cp.error.SolverError as exc:
         raise IdentificationError(
             f"the {name} solver failed on the consistency problem ({exc}); no other solver "

@@ -19,8 +19,12 @@ by ω. So, as dynamic_calibration's `filterData.m` and Gaz et al. (2019) do:
    filtered q.
 
 Then the filtered signals are read back at the logged instants (exact for a ticks log;
-linear interpolation for stamps). The filter's start-up at the two ends of the log is
-reduced by `sosfiltfilt`'s odd extension of the signal; no samples are dropped.
+linear interpolation for stamps), and the samples within `trim` seconds of either end are
+dropped: there the filter runs over `sosfiltfilt`'s odd extension of the signal, not over
+the signal, and q̈ is wrong by up to half its size within 1/f_c of the end of a log that
+stops in motion (by 0.6 % at 1.5/f_c, 0.06 % at 3/f_c in `tests/test_identify_cli.py`'s
+synthetic log). The default trim is 3/f_c (0.3 s at 10 Hz); a log that starts and ends at
+rest can take `trim = 0`.
 """
 
 from __future__ import annotations
@@ -39,14 +43,28 @@ from ndob.logs.log import RobotLog
 MAX_GRID = 50_000_000
 
 
+#: Default edge trim, in periods of the cutoff: `trim = TRIM_CYCLES / cutoff` seconds.
+TRIM_CYCLES = 3.0
+
+
 @dataclass(frozen=True)
 class FilterSpec:
-    """A zero-phase Butterworth low-pass: `cutoff` in Hz, `order` of the one-way filter."""
+    """A zero-phase Butterworth low-pass: `cutoff` in Hz, `order` of the one-way filter;
+    `trim` (s): samples this close to either end of the log are dropped (None: 3/cutoff)."""
 
     cutoff: float
     order: int = 4
+    trim: float | None = None
+
+    @property
+    def trim_seconds(self) -> float:
+        return TRIM_CYCLES / self.cutoff if self.trim is None else float(self.trim)
 
     def __post_init__(self) -> None:
+        if self.trim is not None and not (
+            isinstance(self.trim, int | float) and np.isfinite(self.trim) and self.trim >= 0
+        ):
+            raise ConfigError(f"filter trim must be a finite number of s ≥ 0, got {self.trim!r}")
         if not (isinstance(self.cutoff, int | float) and np.isfinite(self.cutoff)):
             raise ConfigError(f"filter cutoff must be a finite number of Hz, got {self.cutoff!r}")
         if self.cutoff <= 0.0:
@@ -59,9 +77,11 @@ class FilterSpec:
             raise ConfigError(f"filter order must be a whole number in 1..8, got {self.order!r}")
 
     def describe(self) -> str:
+        default = " (3 / cutoff)" if self.trim is None else ""
         return (
             f"Butterworth order {self.order}, cutoff {self.cutoff:g} Hz, zero-phase "
-            f"(sosfiltfilt), on q, q̇ and τ alike; q̈ by central differences of the filtered q̇"
+            f"(sosfiltfilt), on q, q̇ and τ alike; q̈ by central differences of the filtered "
+            f"q̇; the first and last {self.trim_seconds:.3g} s{default} dropped"
         )
 
 
@@ -119,6 +139,14 @@ def prepare(log: RobotLog, spec: FilterSpec) -> Signals:
             [np.interp(index, grid, values[:, j]) for j in range(values.shape[1])]
         )
 
+    trim = spec.trim_seconds
+    rel = log.time - log.time[0]
+    keep = (rel >= trim - 1e-12) & (rel <= rel[-1] - trim + 1e-12)
+    if not keep.any():
+        raise ConfigError(
+            f"the log ({rel[-1]:g} s) is too short for the filter's edge trim of {trim:g} s "
+            "at each end; give a longer log or a smaller [filter] trim"
+        )
     gaps = np.diff(np.round(index)) - 1
     info = {
         "filter": spec.describe(),
@@ -130,9 +158,17 @@ def prepare(log: RobotLog, spec: FilterSpec) -> Signals:
         "interpolated_points": int(size - log.n_samples) if size >= log.n_samples else 0,
         "largest_gap": int(gaps.max()) if gaps.size else 0,
         "velocity": velocity,
+        "trim": trim,
+        "trimmed_samples": int(log.n_samples - np.count_nonzero(keep)),
         "time_base": log.time_base,
         "source": log.source,
     }
     return Signals(
-        log.time - log.time[0], back(q), back(dq), back(ddq), back(tau), log.joint_names, info
+        rel[keep],
+        back(q)[keep],
+        back(dq)[keep],
+        back(ddq)[keep],
+        back(tau)[keep],
+        log.joint_names,
+        info,
     )

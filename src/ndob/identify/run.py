@@ -60,11 +60,12 @@ class Split:
             raise ConfigError(f"split at {at:g} s is outside the log, which lasts {duration:g} s")
         return float(at)
 
-    def windows(self, t: FloatArray) -> tuple[Window, Window | None]:
-        """(fit window, held-out window or None)."""
+    def windows(self, t: FloatArray, duration: float) -> tuple[Window, Window | None]:
+        """(fit window, held-out window or None) of the sample times t (s from the log's
+        start) of a log lasting `duration`."""
         if self.fit == "all":
-            return Window(f"all of 0 ≤ t ≤ {t[-1]:.6g} s", np.ones(t.size, bool)), None
-        at = self.boundary(float(t[-1]))
+            return Window(f"all of {t[0]:.6g} ≤ t ≤ {t[-1]:.6g} s", np.ones(t.size, bool)), None
+        at = self.boundary(duration)
         before = Window(f"t < {at:.6g} s", t < at)
         after = Window(f"t ≥ {at:.6g} s", t >= at)
         return (before, after) if self.fit == "before" else (after, before)
@@ -182,7 +183,7 @@ def run_identification(
         np.random.default_rng(options.seed),
         options.rank_tolerance,
     )
-    fit, held = split.windows(signals.time)
+    fit, held = split.windows(signals.time, log.duration)
     main = evaluate(model, signals, matrix, fit, held, options, base)
     seconds["identification"] = main.seconds
     reverse = None
@@ -200,7 +201,7 @@ def run_identification(
     linear = IdentifyOptions(**{**options.__dict__, "forms": ("viscous_coulomb",)})
     judged = held if held is not None else fit
     for cutoff in sweep:
-        other = prepare(log, FilterSpec(cutoff, spec.order))
+        other = prepare(log, FilterSpec(cutoff, spec.order, spec.trim_seconds))
         other_matrix = regressor(model, other, layout, options.coulomb_epsilon)
         result = evaluate(model, other, other_matrix, fit, held, linear, base)
         theta = result.identification.theta

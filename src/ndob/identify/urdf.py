@@ -44,6 +44,13 @@ def identified_model(
 ) -> PinocchioModel:
     """The prior `model` with the bodies and armature of `theta` (module docs)."""
     pm = model.pin_model.copy()
+    masses = np.asarray(theta)[: layout.n_inertial : 10]
+    if not np.all(masses > 0):
+        i = int(np.argmin(masses))
+        raise ModelError(
+            f"body {layout.link_names[i]!r} has mass {masses[i]!r}; a body of the identified "
+            "model needs a positive mass (its centre of mass is m c / m)"
+        )
     for i in range(layout.n_joints):
         pm.inertias[i + 1] = pin.Inertia.FromDynamicParameters(np.array(theta[layout.body(i)]))
     pm.armature = np.array(theta[layout.group("armature")], dtype=float)
