@@ -139,8 +139,14 @@ def test_cli_end_to_end_writes_every_output(synthetic):
     ):
         assert (out / name).is_file(), name
     report = (out / "report.md").read_text()
-    for text in ("## Residuals", "Reversed (both ways round)", "## Filter effect",
-                 "## Consistency check", "time base `ticks`", "cutoff 15 Hz"):  # fmt: skip
+    for text in (
+        "## Residuals",
+        "Reversed (both ways round)",
+        "## Filter effect",
+        "## Consistency check",
+        "time base `ticks`",
+        "cutoff 15 Hz",
+    ):
         assert text in report, text
     assert "held-out RMS residual" in res.stdout
 

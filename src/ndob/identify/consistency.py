@@ -28,6 +28,11 @@ variable is u = S⁻¹(θ − θ₀) (dimensionless), and the solver minimises t
 ‖[R S u − (z − R θ₀); √λ u]‖, whose square is the objective above: the same minimiser,
 half the exponent range.
 
+Interior-point solutions satisfy J_i ⪰ 0 to the solver's tolerance only (an eigenvalue
+of −10⁻⁸ is possible); each J_i is finally projected onto the cone (negative eigenvalues
+set to 0, which can only raise the mass), so the result is consistent to round-off; the
+size of that step is reported (`projection`).
+
 The solver is Clarabel (interior point) unless SCS is asked for, first with tolerances
 tighter than its defaults (`SOLVER_SETTINGS`: the directions only the prior holds are flat
 next to the data's, and the defaults leave them loose by ~10⁻⁴ of their size); if those are
@@ -48,7 +53,14 @@ import scipy.linalg
 
 from ndob.errors import ConfigError, IdentificationError
 from ndob.identify.least_squares import Reduced
-from ndob.identify.parameters import JOINT_GROUPS, FloatArray, Layout, min_eigenvalues
+from ndob.identify.parameters import (
+    JOINT_GROUPS,
+    FloatArray,
+    Layout,
+    from_pseudo_inertia,
+    min_eigenvalues,
+    pseudo_inertia,
+)
 
 SOLVERS = ("clarabel", "scs")
 #: Tolerances tighter than the solvers' defaults (1e-8): the directions only the prior
@@ -96,6 +108,7 @@ class ConsistentFit:
     solver: str
     seconds: float
     min_eigenvalues: FloatArray
+    projection: float = 0.0  # the largest |Δθ| of the final projection onto the PSD cone
 
 
 def reduce(reduced: Reduced, sigma: FloatArray) -> tuple[FloatArray, FloatArray, int]:
@@ -176,8 +189,22 @@ def consistent_fit(
             "problem; no other solver was tried (set [consistency] solver = 'scs' to try SCS, "
             "or check min_link_mass and max_total_mass)"
         )
-    value = prior + scales * np.asarray(u.value)
-    return ConsistentFit(value, status, options.solver, seconds, min_eigenvalues(value, layout))
+    value, moved = _onto_the_cone(prior + scales * np.asarray(u.value), layout)
+    return ConsistentFit(
+        value, status, options.solver, seconds, min_eigenvalues(value, layout), moved
+    )
+
+
+def _onto_the_cone(theta: FloatArray, layout: Layout) -> tuple[FloatArray, float]:
+    """θ with every body's pseudo-inertia projected onto the PSD cone (its negative
+    eigenvalues, at the solver's tolerance, set to 0), and the largest |Δθ| it took."""
+    out = theta.copy()
+    for i in range(layout.n_joints):
+        values, vectors = np.linalg.eigh(pseudo_inertia(theta[layout.body(i)]))
+        if values[0] < 0.0:
+            j = (vectors * np.clip(values, 0.0, None)) @ vectors.T
+            out[layout.body(i)] = from_pseudo_inertia(j)
+    return out, float(np.abs(out - theta).max())
 
 
 def _solve(cp: Any, problem: Any, solver: Any, name: str, settings: dict[str, Any]) -> str:

@@ -106,6 +106,12 @@ def prepare(log: RobotLog, spec: FilterSpec) -> Signals:
             f"filter cutoff {spec.cutoff:g} Hz must be below the Nyquist frequency "
             f"{nyquist:g} Hz of the log's {period:g} s grid"
         )
+    span = log.duration
+    if spec.cutoff * span < 2.0:
+        raise ConfigError(
+            f"filter cutoff {spec.cutoff:g} Hz is below 2 / the log's duration ({span:g} s): "
+            "it would smooth away the motion itself; a cutoff of a few Hz or more is usual"
+        )
     index = (log.time - log.time[0]) / period  # fractional grid positions of the samples
     size = int(np.floor(index[-1] + 1e-9)) + 1
     if size > MAX_GRID:
@@ -121,7 +127,19 @@ def prepare(log: RobotLog, spec: FilterSpec) -> Signals:
         )
 
     def filtered(values: FloatArray) -> FloatArray:
-        return scipy.signal.sosfiltfilt(sos, _on_grid(values, index, size), axis=0)
+        try:
+            out = scipy.signal.sosfiltfilt(sos, _on_grid(values, index, size), axis=0)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            raise ConfigError(
+                f"the filter (cutoff {spec.cutoff:g} Hz, order {spec.order}) cannot run on this "
+                f"log's {period:g} s grid: {exc}"
+            ) from None
+        if not np.all(np.isfinite(out)):
+            raise ConfigError(
+                f"the filter (cutoff {spec.cutoff:g} Hz, order {spec.order}) is numerically "
+                f"unstable on this log's {period:g} s grid; raise the cutoff or lower the order"
+            )
+        return out
 
     q = filtered(log.q)
     if log.dq is not None:

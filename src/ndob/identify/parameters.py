@@ -136,6 +136,27 @@ def pseudo_inertia(pi: FloatArray) -> FloatArray:
     return out
 
 
+def from_pseudo_inertia(j: FloatArray) -> FloatArray:
+    """The 10 parameters of a pseudo-inertia J: m = J₃₃, h = J[:3, 3], I = tr(Σ) 1₃ − Σ."""
+    sigma = 0.5 * (j[:3, :3] + j[:3, :3].T)
+    inertia = np.trace(sigma) * np.eye(3) - sigma
+    h = j[:3, 3]
+    return np.array(
+        [
+            j[3, 3],
+            h[0],
+            h[1],
+            h[2],
+            inertia[0, 0],
+            inertia[0, 1],
+            inertia[1, 1],
+            inertia[0, 2],
+            inertia[1, 2],
+            inertia[2, 2],
+        ]
+    )
+
+
 def min_eigenvalues(theta: FloatArray, layout: Layout) -> FloatArray:
     """(n,) the smallest eigenvalue of each body's pseudo-inertia (≥ 0: consistent)."""
     return np.array(

@@ -135,8 +135,9 @@ def _checks(run: IdentifyRun) -> list[str]:
         "## Consistency check",
         "",
         f"Solver {ident.consistent.solver}: status {ident.consistent.status} in "
-        f"{ident.consistent.seconds:.2f} s. Smallest eigenvalue of each body's pseudo-inertia "
-        "J (kg·m²; ≥ 0 is physically consistent):",
+        f"{ident.consistent.seconds:.2f} s; final projection onto the PSD cone moved θ by at "
+        f"most {ident.consistent.projection:.2g}. Smallest eigenvalue of each body's "
+        "pseudo-inertia J (kg·m²; ≥ 0 is physically consistent):",
         "",
         *_header(ident.layout.link_names, "θ"),
     ]
