@@ -231,3 +231,17 @@ def test_cli_refuses_a_missing_file(tmp_path):
     res = fz.call_main(["identify", tmp_path / "absent.toml", "--out", tmp_path / "o"])
     assert not fz.one_line_problems(res)
     assert "does not exist" in fz.message(res)
+
+
+def test_identify_help_reads_like_the_docs():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "ndob.cli", "identify", "--help"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0 and "usage: ndob identify" in proc.stdout
+    assert "--out" in proc.stdout and "docs/identification.md" in proc.stdout

@@ -34,7 +34,7 @@ import scipy.linalg
 
 from ndob.errors import IdentificationError
 from ndob.identify.least_squares import Reduced
-from ndob.identify.parameters import FloatArray, Layout
+from ndob.identify.parameters import FloatArray, IntArray, Layout
 from ndob.identify.regressor import joint_regressor, pin_model_of
 
 #: Default relative tolerance of the rank decisions (|R_kk| / |R_00| of the scaled QR).
@@ -105,7 +105,7 @@ def random_states(
     return q, rng.standard_normal((count, n)), rng.standard_normal((count, n))
 
 
-def _scaled(matrix: FloatArray, tolerance: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _scaled(matrix: FloatArray, tolerance: float) -> tuple[IntArray, FloatArray, FloatArray]:
     """(columns kept, their norms, the scaled matrix); a column of relative norm ≤ tol drops."""
     norms = np.linalg.norm(matrix, axis=0)
     top = float(norms.max()) if norms.size else 0.0
@@ -113,7 +113,7 @@ def _scaled(matrix: FloatArray, tolerance: float) -> tuple[FloatArray, FloatArra
     return kept, norms[kept], matrix[:, kept] / norms[kept]
 
 
-def _pivoted_rank(scaled: FloatArray, tolerance: float) -> tuple[FloatArray, int, FloatArray]:
+def _pivoted_rank(scaled: FloatArray, tolerance: float) -> tuple[IntArray, int, FloatArray]:
     """(pivot order, rank, |diag R|) of the QR with column pivoting of `scaled`."""
     _, r, pivots = scipy.linalg.qr(scaled, mode="economic", pivoting=True)
     diag = np.abs(np.diag(r))

@@ -119,9 +119,9 @@ def reduce(reduced: Reduced, sigma: FloatArray) -> tuple[FloatArray, FloatArray,
     return r[:size, :size], r[:size, size], reduced.samples * reduced.n_joints
 
 
-def _pseudo_inertia_expr(cp: object, pi: object) -> object:
+def _pseudo_inertia_expr(cp: Any, pi: Any) -> Any:
     """J(π) as a cvxpy expression (`ndob.identify.parameters.pseudo_inertia`)."""
-    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (pi[k] for k in range(10))  # type: ignore[index]
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (pi[k] for k in range(10))
     half = 0.5 * (ixx + iyy + izz)
     rows = [
         [half - ixx, -ixy, -ixz, hx],
@@ -129,7 +129,7 @@ def _pseudo_inertia_expr(cp: object, pi: object) -> object:
         [-ixz, -iyz, half - izz, hz],
         [hx, hy, hz, m],
     ]
-    j = cp.bmat(rows)  # type: ignore[attr-defined]
+    j = cp.bmat(rows)
     return 0.5 * (j + j.T)
 
 

@@ -114,7 +114,7 @@ def friction_file(run: IdentifyRun, urdf_name: str, prior_name: str) -> Friction
             form, params, tuple(j.offset for j in joints), 0.0 if form == "sigmoid" else eps
         )
     model = run.model
-    gravity = np.asarray(model.pin_model.gravity.linear, dtype=float)  # type: ignore[attr-defined]
+    gravity = np.array(model.pin_model.gravity.linear, dtype=np.float64)  # type: ignore[attr-defined]
     fit = run.main.fit.label
     return FrictionFile(
         joint_names=layout.joint_names,

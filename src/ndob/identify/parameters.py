@@ -30,6 +30,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.intp]
 
 #: Pinocchio's order of a body's 10 inertial parameters (`Inertia.toDynamicParameters`).
 INERTIAL = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")

@@ -13,7 +13,8 @@ Files, all below the output folder and written atomically under its lock
   (`ndob.identify.frames`);
 - `model.urdf` (`ndob.identify.urdf`, viscous and Coulomb friction in `<dynamics>`) and
   `friction.toml` (`ndob.identify.tables`): `load_identified(out/"model.urdf")` loads both;
-- `figures/torques.png` (measured and predicted τ per joint, held-out part shaded) and,
+- `figures/torques.png` (measured and predicted τ per joint, held-out part shaded),
+  `figures/residuals.png` (τ − τ̂ per joint and form) and,
   with a sweep, `figures/filter.png` (held-out RMS per joint against the cutoff).
 """
 
@@ -213,7 +214,23 @@ def _torque_figure(run: IdentifyRun, folder: OutputFolder) -> list[Path]:
     axes[-1][0].set_xlabel("t (s); held-out part shaded")
     fig.suptitle("Measured and predicted joint torque (filtered alike)")
     fig.tight_layout()
-    return save_figure(fig, folder, "torques", ("png",))
+    paths = save_figure(fig, folder, "torques", ("png",))
+    fig, axes = plt.subplots(n, 1, figsize=(9, 1.5 * n + 0.6), sharex=True, squeeze=False)
+    for j, joint in enumerate(sig.joint_names):
+        ax = axes[j][0]
+        for form in run.identification.forms:
+            tau_hat = run.identification.predict(run.matrix, sig.dq, form)[:, j]
+            ax.plot(*decimated(sig.time, sig.tau[:, j] - tau_hat), lw=0.6, label=form)
+        if held is not None:
+            t = sig.time[held.mask]
+            ax.axvspan(float(t[0]), float(t[-1]), color="tab:orange", alpha=0.08)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel(joint, fontsize=7)
+    axes[0][0].legend(fontsize=7, loc="best", ncol=3)
+    axes[-1][0].set_xlabel("t (s); held-out part shaded")
+    fig.suptitle("Residual τ − τ̂ per joint (N·m)")
+    fig.tight_layout()
+    return paths + save_figure(fig, folder, "residuals", ("png",))
 
 
 def _filter_figure(run: IdentifyRun, folder: OutputFolder) -> list[Path]:

@@ -26,7 +26,7 @@ from ndob.errors import ConfigError, IdentificationError
 from ndob.identify.base import BaseParameters, structural_base
 from ndob.identify.filtering import FilterSpec, prepare
 from ndob.identify.fit import Identification, IdentifyOptions, identify
-from ndob.identify.parameters import FloatArray, layout_of, prior_vector
+from ndob.identify.parameters import BoolArray, FloatArray, layout_of, prior_vector
 from ndob.identify.regressor import pin_model_of, predict, regressor
 from ndob.identify.signals import Signals
 from ndob.logs.log import RobotLog
@@ -74,7 +74,7 @@ class Split:
 @dataclass(frozen=True, eq=False)
 class Window:
     label: str
-    mask: FloatArray
+    mask: BoolArray
 
     @property
     def samples(self) -> int:

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ndob.errors import ShapeError
-from ndob.identify.parameters import FloatArray
+from ndob.identify.parameters import BoolArray, FloatArray
 
 
 def _checked(value: Any, name: str, shape: tuple[int, ...] | None) -> FloatArray:
@@ -71,7 +71,7 @@ class Signals:
     def n_joints(self) -> int:
         return len(self.joint_names)
 
-    def select(self, mask: FloatArray) -> Signals:
+    def select(self, mask: BoolArray) -> Signals:
         """The samples where `mask` (a boolean (N,) array) is true."""
         keep = np.asarray(mask, dtype=bool)
         return Signals(

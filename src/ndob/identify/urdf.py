@@ -31,6 +31,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ndob.errors import ModelError
 from ndob.identify.parameters import FloatArray, Layout, layout_of
@@ -106,16 +107,20 @@ def _origin(placement: pin.SE3) -> str:
 def urdf_text(
     model: PinocchioModel,
     robot_name: str | None = None,
-    viscous: Sequence[float] | None = None,
-    coulomb: Sequence[float] | None = None,
+    viscous: ArrayLike | None = None,
+    coulomb: ArrayLike | None = None,
 ) -> str:
     """The URDF of `model` (module docs); `viscous`, `coulomb`: `<dynamics>` per joint."""
     pm = model.pin_model
     layout = layout_of(pm)
     n = layout.n_joints
+    per_joint = {}
     for given, what in ((viscous, "viscous"), (coulomb, "coulomb")):
-        if given is not None and len(given) != n:
-            raise ModelError(f"urdf_text: {what} needs {n} values, got {len(given)}")
+        if given is not None:
+            values = np.atleast_1d(np.asarray(given, dtype=float))
+            if values.shape != (n,) or not np.all(np.isfinite(values)):
+                raise ModelError(f"urdf_text: {what} needs {n} finite values, got {given!r}")
+            per_joint[what] = values
     root = next(
         (f.name for f in pm.frames if f.type == pin.FrameType.BODY and f.parentJoint == 0),
         "base_link",
@@ -146,9 +151,9 @@ def urdf_text(
             limit = f'lower="{_num(lower)}" upper="{_num(upper)}" ' + limit
         if all(np.isfinite([effort, velocity])):
             lines.append(f"    <limit {limit}/>")
-        if viscous is not None or coulomb is not None:
-            d = 0.0 if viscous is None else float(viscous[jid - 1])
-            f = 0.0 if coulomb is None else float(coulomb[jid - 1])
+        if per_joint:
+            d = float(per_joint["viscous"][jid - 1]) if "viscous" in per_joint else 0.0
+            f = float(per_joint["coulomb"][jid - 1]) if "coulomb" in per_joint else 0.0
             lines.append(f'    <dynamics damping="{_num(d)}" friction="{_num(f)}"/>')
         lines.append("  </joint>")
     tool = pm.frames[model.frame_id("tool")]
