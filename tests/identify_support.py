@@ -6,11 +6,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 
+import fuzz_support as fz
 from ndob.identify.parameters import layout_of, prior_vector
 from ndob.identify.signals import Signals
 from ndob.models import PinocchioModel, load
+
+RATE = 1000.0
 
 
 def perturbed_inertia(inertia: pin.Inertia, rng: np.random.Generator, spread: float) -> pin.Inertia:
@@ -129,3 +133,43 @@ def signals(
         rng = np.random.default_rng(seed + 1000)
         tau = tau + rng.normal(size=tau.shape) * noise * np.sqrt(np.mean(tau**2, axis=0))
     return Signals(t, q, dq, ddq, tau, truth_.model.joint_names)
+
+
+def gappy_ticks(count: int, seed: int, share: float = 0.08) -> np.ndarray:
+    """Tick indices 0..count−1 with about `share` of them skipped (gaps of 1–5 ticks)."""
+    rng = np.random.default_rng(seed)
+    keep = np.ones(count, bool)
+    for start in rng.choice(np.arange(5, count - 10), int(share * count / 3), replace=False):
+        keep[start : start + rng.integers(1, 6)] = False
+    keep[[0, -1]] = True
+    return np.flatnonzero(keep)
+
+
+def write_log(root, seconds: float = 6.0, seed: int = 7, noise: float = 0.01):
+    """A synthetic Panda log on a 1 kHz ticks clock with gaps, as CSV + mapping."""
+    plant = truth(seed=seed)
+    ticks = gappy_ticks(int(seconds * RATE), seed)
+    _, q_all, dq_all, ddq_all = excitation(
+        plant.model, seconds, RATE, seed=seed + 1, base_frequency=0.5
+    )  # 2 s period: the fit part holds two of them
+    q, dq, ddq = q_all[ticks], dq_all[ticks], ddq_all[ticks]
+    tau = plant.torque(q, dq, ddq)
+    rng = np.random.default_rng(seed)
+    tau = tau + rng.normal(size=tau.shape) * noise * np.sqrt(np.mean(tau**2, axis=0))
+    stamps = ticks / RATE + rng.uniform(-2e-4, 2e-4, ticks.size)  # a logger's jitter
+    stamps[0] = 0.0
+    frame = {"t": stamps}
+    for name, values in (("q", q), ("dq", dq), ("tau", tau)):
+        for j in range(7):
+            frame[f"{name}{j + 1}"] = values[:, j]
+    pd.DataFrame(frame).to_csv(root / "log.csv", index=False)
+    joints = [f"panda_joint{j}" for j in range(1, 8)]
+    mapping = {
+        "log": {"file": "log.csv", "format": "csv", "joint_names": joints, "model": "panda"},
+        "time": {"column": "t", "unit": "s", "base": "ticks", "rate": RATE},
+        "q": {"columns": [f"q{j}" for j in range(1, 8)], "unit": "rad"},
+        "dq": {"columns": [f"dq{j}" for j in range(1, 8)], "unit": "rad/s"},
+        "tau": {"columns": [f"tau{j}" for j in range(1, 8)], "unit": "N*m"},
+    }
+    (root / "map.toml").write_text(fz.dumps(mapping))
+    return plant

@@ -21,7 +21,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 import fuzz_support as fz
-from test_identify_cli import write_log
+from identify_support import write_log
 
 SUITE = "identify"
 
@@ -117,10 +117,10 @@ def log_folder(tmp_path_factory):
     return root
 
 
-def _write(root, kind, detail):
-    """The example's identify file (and its log) under root; its path."""
+def _write(root, kind, detail, log_folder):
+    """The example's identify file (and a copy of the log) under root; its path."""
     for name in ("log.csv", "map.toml"):
-        shutil.copy(log_folder_path[0] / name, root / name)
+        shutil.copy(log_folder / name, root / name)
     doc = base_doc()
     file = root / "identify.toml"
     raw = None
@@ -154,12 +154,9 @@ def _write(root, kind, detail):
     return file
 
 
-log_folder_path: list = []
-
-
-def _check(kind, detail, fuzz_dir):
+def _check(kind, detail, fuzz_dir, log_folder):
     root = fz.example_root(fuzz_dir)
-    file = _write(root, kind, detail)
+    file = _write(root, kind, detail, log_folder)
     out = root / "out"
     description = f"{kind} {detail!r}"
     start = time.perf_counter()
@@ -197,18 +194,15 @@ def _check(kind, detail, fuzz_dir):
 @example(case=("odd value", ("filter", "trim", 1e300)))
 @given(case=mutation())
 def test_identify_files_run_or_are_refused_in_one_line(case, fuzz_dir, log_folder):
-    log_folder_path[:] = [log_folder]
-    _check(*case, fuzz_dir)
+    _check(*case, fuzz_dir, log_folder)
 
 
 @pytest.mark.parametrize("kind", CERTAIN)
 def test_every_certain_refusal_once(kind, fuzz_dir, log_folder):
-    log_folder_path[:] = [log_folder]
     detail = {"unknown key": ("split", "fit"), "missing section": "filter"}.get(kind)
-    _check(kind, detail, fuzz_dir)
+    _check(kind, detail, fuzz_dir, log_folder)
 
 
 def test_the_base_file_runs(fuzz_dir, log_folder):
     """The unmutated file identifies (so refusals above are the mutation's doing)."""
-    log_folder_path[:] = [log_folder]
-    _check("odd value", ("split", "fit", "before"), fuzz_dir)
+    _check("odd value", ("split", "fit", "before"), fuzz_dir, log_folder)

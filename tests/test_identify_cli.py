@@ -8,29 +8,17 @@ import pandas as pd
 import pytest
 
 import fuzz_support as fz
-import identify_support as S
+from identify_support import RATE, gappy_ticks, write_log
 from ndob.errors import ConfigError
 from ndob.identify.filtering import FilterSpec, prepare
 from ndob.logs import RobotLog
-
-RATE = 1000.0
-
-
-def _gappy_ticks(count: int, seed: int, share: float = 0.08) -> np.ndarray:
-    """Tick indices 0..count−1 with about `share` of them skipped (gaps of 1–5 ticks)."""
-    rng = np.random.default_rng(seed)
-    keep = np.ones(count, bool)
-    for start in rng.choice(np.arange(5, count - 10), int(share * count / 3), replace=False):
-        keep[start : start + rng.integers(1, 6)] = False
-    keep[[0, -1]] = True
-    return np.flatnonzero(keep)
 
 
 def test_filter_reads_a_known_motion_through_gaps():
     """q = A sin(2π f t) at 0.7 Hz sampled at 1 kHz with skipped ticks: the 10 Hz zero-phase
     filter and the central difference give q̈ = −A (2πf)² sin(2πf t) within 0.2 % of its
     amplitude, and only the logged samples come back, less the default edge trim (3/f_c)."""
-    ticks = _gappy_ticks(6000, 0)
+    ticks = gappy_ticks(6000, 0)
     t = ticks / RATE
     w = 2 * np.pi * 0.7
     amp = np.array([0.5, 1.0])
@@ -58,36 +46,6 @@ def test_filter_refuses_a_cutoff_above_nyquist():
         prepare(log, FilterSpec(60.0))
     with pytest.raises(ConfigError, match="cutoff must be > 0"):
         FilterSpec(0.0)
-
-
-def write_log(root, seconds: float = 6.0, seed: int = 7, noise: float = 0.01):
-    """A synthetic Panda log on a 1 kHz ticks clock with gaps, as CSV + mapping."""
-    truth = S.truth(seed=seed)
-    ticks = _gappy_ticks(int(seconds * RATE), seed)
-    _, q_all, dq_all, ddq_all = S.excitation(
-        truth.model, seconds, RATE, seed=seed + 1, base_frequency=0.5
-    )  # 2 s period: the fit part holds two of them
-    q, dq, ddq = q_all[ticks], dq_all[ticks], ddq_all[ticks]
-    tau = truth.torque(q, dq, ddq)
-    rng = np.random.default_rng(seed)
-    tau = tau + rng.normal(size=tau.shape) * noise * np.sqrt(np.mean(tau**2, axis=0))
-    stamps = ticks / RATE + rng.uniform(-2e-4, 2e-4, ticks.size)  # a logger's jitter
-    stamps[0] = 0.0
-    frame = {"t": stamps}
-    for name, values in (("q", q), ("dq", dq), ("tau", tau)):
-        for j in range(7):
-            frame[f"{name}{j + 1}"] = values[:, j]
-    pd.DataFrame(frame).to_csv(root / "log.csv", index=False)
-    joints = [f"panda_joint{j}" for j in range(1, 8)]
-    mapping = {
-        "log": {"file": "log.csv", "format": "csv", "joint_names": joints, "model": "panda"},
-        "time": {"column": "t", "unit": "s", "base": "ticks", "rate": RATE},
-        "q": {"columns": [f"q{j}" for j in range(1, 8)], "unit": "rad"},
-        "dq": {"columns": [f"dq{j}" for j in range(1, 8)], "unit": "rad/s"},
-        "tau": {"columns": [f"tau{j}" for j in range(1, 8)], "unit": "N*m"},
-    }
-    (root / "map.toml").write_text(fz.dumps(mapping))
-    return truth
 
 
 def identify_doc(changes: dict | None = None) -> dict:
