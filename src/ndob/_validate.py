@@ -160,6 +160,8 @@ def finite_vector(value: object, name: str) -> tuple[float, ...]:
 def check_regular(file: Path, what: str) -> int:
     """The size in bytes of `file`, a regular file; otherwise a `ConfigError` saying why."""
     shown = str(file)
+    if "\x00" in shown:  # os.stat raises ValueError, not OSError, on a NUL byte
+        raise ConfigError(f"{what} {shown!r} is not a valid path: it contains a NUL byte")
     try:
         info = file.stat()
     except FileNotFoundError:
