@@ -315,6 +315,21 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", required=True, help="output directory")
     rp.add_argument("--no-figures", action="store_true", help="skip the figures")
     rp.set_defaults(func=_cmd_replay)
+
+    def _cmd_excite(args: argparse.Namespace) -> int:
+        from ndob.excitation.cli import run_from_cli
+
+        return run_from_cli(args)
+
+    ex = sub.add_parser(
+        "excite",
+        help="design a Fourier excitation trajectory for identification (minimal cond of "
+        "the base regressor within joint limits)",
+    )
+    ex.add_argument("excite", help="excitation TOML file (robot, harmonics, limits, seed)")
+    ex.add_argument("--out", required=True, help="output directory")
+    ex.add_argument("--no-figures", action="store_true", help="skip the figure")
+    ex.set_defaults(func=_cmd_excite)
     return parser
 
 
