@@ -11,8 +11,9 @@ The trajectory of joint j is a finite Fourier series of N harmonics of ω_f = 2�
 **Criterion** (Gautier & Khalil, "Exciting trajectories for the identification of base
 inertial parameters of robots", IJRR 11(4), 1992): cond(W) = σ_max / σ_min of the base
 regressor W (`ndob.excitation.regressor`) stacked over `samples_per_period` instants of one
-period. The noise of a least-squares estimate is bounded by cond(W) times the relative
-noise of the torques, so a smaller cond(W) is a better log.
+period, at t_k = (k + ½) T / K (t = 0 is at rest, where the Coulomb column sgn(q̇) is
+undefined). The relative error of a least-squares estimate is bounded by cond(W) times the
+relative error of the torques, so a smaller cond(W) is a better log.
 
 **Constraints, and how they are met.**
 
@@ -343,7 +344,7 @@ def _problem(model: Any, limits: Limits, offset: FloatArray, settings: dict[str,
         limits=limits,
         offset=offset,
         harmonics=harmonics,
-        grid=basis(harmonics, omega, np.arange(k) * period / k),
+        grid=basis(harmonics, omega, (np.arange(k) + 0.5) * period / k),  # t = 0 is at rest: sgn(q̇) undefined
         fine=basis(harmonics, omega, np.arange(kf) * period / kf),
         bernstein=math.pi**2 * harmonics**2 / (2.0 * kf**2),
     )
