@@ -116,3 +116,31 @@ def simulated_log(loaded: bool, friction: str, noisy: bool, seed: int = 0):  # t
         for arr, std in zip((q, dq, tau), NOISE, strict=True):
             arr += rng.normal(0.0, std, arr.shape)
     return RobotLog(result.t, q, tau, panda.joint_names, dq=dq, source="simulation")
+
+
+def pinocchio_log(
+    model, trajectory, duration: float, rate: float = 1000.0, tau_noise: float = 0.0, seed: int = 0
+):  # type: ignore[no-untyped-def]
+    """A log whose torque is Pinocchio's inverse dynamics of `model` along `trajectory`
+    (a function t → (q, q̇, q̈)), exactly, plus white noise of `tau_noise` N·m on τ."""
+    from ndob.logs import RobotLog
+
+    t = np.arange(int(round(duration * rate)) + 1) / rate
+    pm, data = model.pin_model, model.pin_model.createData()
+    q, dq, tau = (np.empty((t.size, model.n_joints)) for _ in range(3))
+    for k, s in enumerate(t):
+        q[k], dq[k], ddq = trajectory(s)
+        tau[k] = pin.rnea(pm, data, q[k], dq[k], ddq)
+    if tau_noise:
+        tau += np.random.default_rng(seed).normal(0.0, tau_noise, tau.shape)
+    return RobotLog(t, q, tau, model.joint_names, dq=dq, source="pinocchio")
+
+
+def reference_trajectory(reference):  # type: ignore[no-untyped-def]
+    """t → (q, q̇, q̈) of an ndob reference."""
+
+    def at(t: float):  # type: ignore[no-untyped-def]
+        r = reference.evaluate(t)
+        return np.array(r.position), np.array(r.velocity), np.array(r.acceleration)
+
+    return at

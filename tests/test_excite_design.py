@@ -58,8 +58,10 @@ def test_the_panda_design_keeps_every_limit_on_a_fine_grid() -> None:
         [
             np.abs(dq).max(axis=0) / lim.usable_velocity,
             np.abs(ddq).max(axis=0) / lim.usable_acceleration,
-            (q.max(axis=0) - result.reference.offset) / (lim.usable_upper - result.reference.offset),
-            (result.reference.offset - q.min(axis=0)) / (result.reference.offset - lim.usable_lower),
+            (q.max(axis=0) - result.reference.offset)
+            / (lim.usable_upper - result.reference.offset),
+            (result.reference.offset - q.min(axis=0))
+            / (result.reference.offset - lim.usable_lower),
         ],
         axis=0,
     )
@@ -89,10 +91,20 @@ def test_cond_is_below_the_random_start_and_matches_pinocchios_regressor() -> No
     ref = result.reference
     k = result.settings["samples_per_period"]
     rows = [ref.evaluate((s + 0.5) * ref.period / k) for s in range(k)]
-    q, dq, ddq = (np.array([getattr(r, f) for r in rows]) for f in ("position", "velocity", "acceleration"))
+    q, dq, ddq = (
+        np.array([getattr(r, f) for r in rows]) for f in ("position", "velocity", "acceleration")
+    )
     w = _stacked(pm, q, dq, ddq)
-    names = [f"{pm.names[j]}.{p}" for j in range(1, 8) for p in ("m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz")]
-    names += [f"{pm.names[j + 1]}.{t}" for t in ("viscous", "coulomb", "offset", "armature") for j in range(7)]
+    names = [
+        f"{pm.names[j]}.{p}"
+        for j in range(1, 8)
+        for p in ("m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz")
+    ]
+    names += [
+        f"{pm.names[j + 1]}.{t}"
+        for t in ("viscous", "coulomb", "offset", "armature")
+        for j in range(7)
+    ]
     cols = [names.index(c) for c in result.base_columns]
     sigma = np.linalg.svd(w[:, cols], compute_uv=False)
     assert sigma[0] / sigma[-1] == pytest.approx(result.condition_number, rel=1e-9)
@@ -129,7 +141,11 @@ def test_same_seed_same_design_and_the_model_limits_are_used() -> None:
     )
     a, b = design_excitation(ur5, **kwargs), design_excitation(ur5, **kwargs)
     assert a.reference == b.reference and a.condition_number == b.condition_number
-    assert a.limits.sources == {"position": "the robot file", "velocity": "the robot file", "acceleration": "given"}
+    assert a.limits.sources == {
+        "position": "the robot file",
+        "velocity": "the robot file",
+        "acceleration": "given",
+    }
     np.testing.assert_array_equal(a.limits.velocity, ur5.pin_model.velocityLimit)
     c = design_excitation(ur5, **{**kwargs, "seed": 12})
     assert c.reference != a.reference
@@ -151,7 +167,12 @@ def test_same_seed_same_design_and_the_model_limits_are_used() -> None:
 )
 def test_bad_arguments_are_refused_naming_them(change, key) -> None:
     kwargs = dict(
-        harmonics=2, base_frequency=0.5, acceleration_limits=5.0, margin=0.1, offset="middle", seed=1
+        harmonics=2,
+        base_frequency=0.5,
+        acceleration_limits=5.0,
+        margin=0.1,
+        offset="middle",
+        seed=1,
     )
     with pytest.raises(ConfigError, match=key):
         design_excitation(load("ur5"), **{**kwargs, **change})
@@ -160,8 +181,13 @@ def test_bad_arguments_are_refused_naming_them(change, key) -> None:
 def test_a_robot_without_limits_asks_for_them() -> None:
     with pytest.raises(ConfigError, match="position_limits"):
         design_excitation(
-            load("puma560"), harmonics=2, base_frequency=0.5, acceleration_limits=5.0,
-            margin=0.1, offset="middle", seed=1,
+            load("puma560"),
+            harmonics=2,
+            base_frequency=0.5,
+            acceleration_limits=5.0,
+            margin=0.1,
+            offset="middle",
+            seed=1,
         )
 
 
@@ -211,7 +237,9 @@ def test_the_cli_refuses_bad_files_in_one_line(tmp_path, capsys) -> None:
     from ndob.cli import main
 
     config = tmp_path / "excite.toml"
-    config.write_text('model = "scara"\nharmonics = 3\nbase_frequency = 0.25\noffset = "middle"\nmargin = 0.1\nacceleration_limits = 5\nseed = 1\n')
+    config.write_text(
+        'model = "scara"\nharmonics = 3\nbase_frequency = 0.25\noffset = "middle"\nmargin = 0.1\nacceleration_limits = 5\nseed = 1\n'
+    )
     assert main(["excite", str(config), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "model" in err[0] and str(config) in err[0]

@@ -1,8 +1,8 @@
 """Optimal excitation: Fourier coefficients that minimise the base regressor's condition number.
 
 The trajectory of joint j is a finite Fourier series of N harmonics of ω_f = 2π f_f
-(Swevers, Ganseman, Tükel, De Schutter, Van Brussel, IEEE T-RA 13(5), 1997, eq. 9; the
-`fourier` reference kind of ndob):
+(Swevers, Ganseman, Tükel, De Schutter, Van Brussel, "Optimal robot excitation and
+identification", IEEE T-RA 13(5), 1997; the `fourier` reference kind of ndob):
 
     q_j(t)  = q₀_j + Σ_l (a_jl sin(l ω_f t) − b_jl cos(l ω_f t)) / (l ω_f),
     q̇_j(t)  = Σ_l a_jl cos(l ω_f t) + b_jl sin(l ω_f t),
@@ -194,11 +194,11 @@ class Problem:
             weights = (mag / norm[:, None]) ** (power - 1.0) * np.sign(sig)
             ratios[i] = norm / room[name]
             dratios[i] = (weights @ rows[name]) / room[name][:, None]
-        total = np.sum(ratios**power, axis=0)
-        s = total ** (-1.0 / power)
-        ds = (
-            -s[:, None] * np.einsum("ij,ijk->jk", ratios ** (power - 1.0), dratios) / total[:, None]
-        )
+        with np.errstate(all="ignore"):  # a joint that does not move: s = inf, refused later
+            total = np.sum(ratios**power, axis=0)
+            s = total ** (-1.0 / power)
+            ds = -s[:, None] * np.einsum("ij,ijk->jk", ratios ** (power - 1.0), dratios)
+            ds /= total[:, None]
         return s, ds
 
     def trajectory(self, z: FloatArray, grid: Basis) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -344,7 +344,9 @@ def _problem(model: Any, limits: Limits, offset: FloatArray, settings: dict[str,
         limits=limits,
         offset=offset,
         harmonics=harmonics,
-        grid=basis(harmonics, omega, (np.arange(k) + 0.5) * period / k),  # t = 0 is at rest: sgn(q̇) undefined
+        grid=basis(
+            harmonics, omega, (np.arange(k) + 0.5) * period / k
+        ),  # t = 0 is at rest: sgn(q̇) undefined
         fine=basis(harmonics, omega, np.arange(kf) * period / kf),
         bernstein=math.pi**2 * harmonics**2 / (2.0 * kf**2),
     )

@@ -45,10 +45,7 @@ def _vector(value: ArrayLike, n: int, key: str) -> FloatArray:
 def _declared(values: FloatArray, names: tuple[str, ...], key: str, what: str) -> None:
     bad = [names[j] for j in range(values.size) if not abs(values[j]) < UNSET]
     if bad:
-        raise ConfigError(
-            f"the robot file declares no {what} for joint {bad[0]!r}; give '{key}' (one value "
-            "per joint)"
-        )
+        raise ConfigError(f"the robot file declares no {what} for joint {bad[0]!r}; give '{key}'")
 
 
 @dataclass(frozen=True)

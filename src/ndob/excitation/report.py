@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from ndob.io.files import OutputFolder
 from ndob.io.report import md
 
 
-def _numbers(values: object) -> str:
+def _numbers(values: Any) -> str:
     return "[" + ", ".join(repr(float(v)) for v in np.ravel(values)) + "]"
 
 

@@ -92,7 +92,9 @@ def _bounds(mass_bounds: tuple[float, float]) -> tuple[float, float]:
     try:
         low, high = (float(v) for v in mass_bounds)
     except (TypeError, ValueError):
-        raise ConfigError(f"mass_bounds must be (low, high) in kg, got {mass_bounds!r:.80}") from None
+        raise ConfigError(
+            f"mass_bounds must be (low, high) in kg, got {mass_bounds!r:.80}"
+        ) from None
     if not (0.0 <= low < high) or math.isnan(high):
         raise ConfigError(f"mass_bounds must satisfy 0 ≤ low < high, got {mass_bounds!r}")
     return low, high
@@ -188,4 +190,6 @@ def identify_payload_difference(
     sig_l, sig_u = prepare(loaded, filter_cutoff), prepare(unloaded, filter_cutoff)
     rows, residual_l = _residual(model, sig_l, fid, None)
     _, residual_u = _residual(model, sig_u, fid, None)
-    return _estimate(model, sig_l, rows, residual_l - residual_u, terms, frame, "difference", bounds)
+    return _estimate(
+        model, sig_l, rows, residual_l - residual_u, terms, frame, "difference", bounds
+    )

@@ -16,22 +16,24 @@ at f_s, neighbouring samples are correlated, and the errors are optimistic by up
 √(f_s / (2 f_c)).
 
 **Physical consistency** (Wensing, Kim, Slotine, "Linear matrix inequalities for
-physically consistent inertial parameter identification", RA-L 3(1), 2018, eq. 9): a
-rigid body's pseudo-inertia
+physically consistent inertial parameter identification: a statistical perspective on the
+mass distribution", IEEE RA-L 3(1), 2018, online 2017): a rigid body's pseudo-inertia
 
     J(π) = [[½ tr(I) 𝟙 − I, m c], [(m c)ᵀ, m]]  ⪰ 0,
 
-with I the rotational inertia about the frame origin, holds exactly for a mass
-distribution (m ≥ 0, the triangle inequalities of the principal moments). When the
-least-squares estimate violates it or the mass bounds, the weighted problem is solved
-again with J(π) ⪰ 0 and the bounds as constraints (cvxpy with Clarabel, variables scaled to
-unit regressor columns); otherwise the least-squares estimate is kept as it is.
+with I the rotational inertia about the frame origin, is positive semidefinite exactly
+when some mass distribution has these parameters (m ≥ 0, and the principal moments about
+the centre of mass satisfy the triangle inequalities). When the least-squares estimate
+violates it or the mass bounds, the weighted problem is solved again with J(π) ⪰ 0 and
+the bounds as constraints (cvxpy with Clarabel, on the p × p triangular factor of the
+weighted regressor); otherwise the least-squares estimate is kept as it is.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -62,6 +64,10 @@ def pseudo_inertia(pi: FloatArray) -> FloatArray:
     out[:3, 3] = out[3, :3] = h
     out[3, 3] = m
     return out
+
+
+def _smallest(matrix: Any) -> float:
+    return float(np.linalg.eigvalsh(matrix)[0])
 
 
 def unseen(a: FloatArray, names: Sequence[str]) -> list[str]:
@@ -101,17 +107,15 @@ def _weighted(a: FloatArray, b: FloatArray, n: int) -> tuple[FloatArray, FloatAr
     return a * w[:, None], b * w, sigma
 
 
-def _consistent(
-    a_w: FloatArray, b_w: FloatArray, mass_bounds: tuple[float, float]
-) -> FloatArray:
+def _consistent(a_w: FloatArray, b_w: FloatArray, mass_bounds: tuple[float, float]) -> FloatArray:
     import cvxpy as cp
 
-    norms = np.linalg.norm(a_w, axis=0)
-    norms = np.where(norms > 0, norms, 1.0)
-    q, r = np.linalg.qr(a_w / norms)
-    target = q.T @ b_w
-    phi = cp.Variable(a_w.shape[1])
-    theta = cp.multiply(1.0 / norms, phi)
+    # one common scale (a noise-free joint's weight can be 1e6): same minimiser, and the
+    # solver sees O(1) numbers; the variables stay in SI so the LMI's are O(1) too
+    scale = float(np.linalg.norm(a_w, axis=0).max())
+    q, r = np.linalg.qr(a_w / scale)
+    target = q.T @ (b_w / scale)
+    theta = cp.Variable(a_w.shape[1])
     m, h = theta[0], theta[1:4]
     ixx, ixy, iyy, ixz, iyz, izz = (theta[k] for k in range(4, 10))
     half = 0.5 * (ixx + iyy + izz)
@@ -126,13 +130,13 @@ def _consistent(
     constraints = [(pseudo + pseudo.T) / 2 >> 0, m >= mass_bounds[0]]
     if np.isfinite(mass_bounds[1]):
         constraints.append(m <= mass_bounds[1])
-    problem = cp.Problem(cp.Minimize(cp.sum_squares(r @ phi - target)), constraints)
+    problem = cp.Problem(cp.Minimize(cp.sum_squares(r @ theta - target)), constraints)
     problem.solve(solver=cp.CLARABEL)
-    if phi.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
+    if theta.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
         raise ConfigError(
             f"the physically consistent fit failed ({problem.status}); check mass_bounds"
         )
-    return np.asarray(phi.value) / norms
+    return np.asarray(theta.value, dtype=np.float64)
 
 
 def fit_load(
@@ -142,8 +146,7 @@ def fit_load(
     naming what the data cannot see (module docs)."""
     if a.shape[0] <= a.shape[1]:
         raise NotIdentifiable(
-            f"{a.shape[0] // n} samples cannot fit {a.shape[1]} parameters; record a longer "
-            "log",
+            f"{a.shape[0] // n} samples cannot fit {a.shape[1]} parameters; record a longer log",
             names,
         )
     missing = unseen(a, names)
@@ -154,7 +157,7 @@ def fit_load(
             missing,
         )
     a_w, b_w, _ = _weighted(a, b, n)
-    theta, *_ = np.linalg.lstsq(a_w, b_w, rcond=None)
+    theta: FloatArray = np.asarray(np.linalg.lstsq(a_w, b_w, rcond=None)[0], dtype=np.float64)
     resid_w = b_w - a_w @ theta
     dof = a.shape[0] - a.shape[1]
     s2 = float(resid_w @ resid_w) / dof
@@ -163,7 +166,7 @@ def fit_load(
     inv = np.linalg.pinv((a_w / norms).T @ (a_w / norms)) / np.outer(norms, norms)
     errors = np.sqrt(np.maximum(np.diag(inv) * s2, 0.0))
     low, high = mass_bounds
-    eig = float(np.linalg.eigvalsh(pseudo_inertia(theta[:10]))[0])
+    eig = _smallest(pseudo_inertia(theta[:10]))
     feasible = eig >= 0.0 and low <= theta[0] <= high
     final = theta if feasible else _consistent(a_w, b_w, mass_bounds)
     resid = (b - a @ final).reshape(-1, n)
@@ -174,5 +177,5 @@ def fit_load(
         residual_rms=np.sqrt(np.mean(resid**2, axis=0)),
         condition_number=float(sv[0] / sv[-1]),
         constrained=not feasible,
-        min_pseudo_inertia_eigenvalue=float(np.linalg.eigvalsh(pseudo_inertia(final[:10]))[0]),
+        min_pseudo_inertia_eigenvalue=_smallest(pseudo_inertia(final[:10])),
     )

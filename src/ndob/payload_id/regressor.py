@@ -4,7 +4,7 @@ A rigid load fixed to the tool frame F, with spatial velocity v_F and accelerati
 (gravity included as an upward acceleration of the base, so a_F is "a − g"), needs the
 spatial force f_F = Y(v_F, a_F) π expressed in F (Newton–Euler for one body; Pinocchio's
 `bodyRegressor`, e.g. Kubus, Kröger, Wahl, "On-line estimation of inertial parameters using
-a recursive total least-squares approach", IROS 2008, eq. 6). The joints provide it
+a recursive total least-squares approach", IEEE/RSJ IROS 2008). The joints provide it
 through the frame Jacobian in F's own axes:
 
     τ_load = J_F(q)ᵀ Y(v_F, a_F) π,    π = (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)
@@ -65,7 +65,9 @@ def nuisance_columns(terms: tuple[str, ...], dq: FloatArray) -> tuple[FloatArray
     return cols, names
 
 
-def known_torque(disturbance: object, model: object, t: FloatArray, q: FloatArray, dq: FloatArray) -> FloatArray:
+def known_torque(
+    disturbance: object, model: object, t: FloatArray, q: FloatArray, dq: FloatArray
+) -> FloatArray:
     """τ_d of a memoryless disturbance term (friction of the unloaded model) at each sample."""
     n = q.shape[1]
     if disturbance is None:

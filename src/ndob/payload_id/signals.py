@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -59,14 +60,14 @@ def _cutoff(cutoff: object, period: float) -> float | None:
     return value
 
 
-def prepare(log: object, cutoff: float | None) -> Signals:
+def prepare(log: Any, cutoff: float | None) -> Signals:
     """The fit's signals of a `RobotLog` (module docs)."""
     from scipy.signal import butter, sosfiltfilt
 
-    t = np.asarray(log.time, dtype=float)  # type: ignore[attr-defined]
-    q = np.asarray(log.q, dtype=float)  # type: ignore[attr-defined]
-    tau = np.asarray(log.tau, dtype=float)  # type: ignore[attr-defined]
-    dq_logged = log.dq  # type: ignore[attr-defined]
+    t: Any = np.asarray(log.time, dtype=np.float64)
+    q: Any = np.asarray(log.q, dtype=np.float64)
+    tau: Any = np.asarray(log.tau, dtype=np.float64)
+    dq_logged = log.dq
     dt = np.diff(t)
     period = float(np.median(dt))
     fc = _cutoff(cutoff, period)
@@ -76,7 +77,9 @@ def prepare(log: object, cutoff: float | None) -> Signals:
             f"the log has {t.size} samples; a fit with filter_cutoff = {cutoff!r} drops {trim} "
             f"at each end and needs at least {2 * trim + 3}: record a longer log"
         )
-    dq = np.gradient(q, t, axis=0) if dq_logged is None else np.asarray(dq_logged, dtype=float)
+    dq: Any = (
+        np.gradient(q, t, axis=0) if dq_logged is None else np.asarray(dq_logged, dtype=np.float64)
+    )
     if fc is not None:
         spread = float(np.max(np.abs(dt - period))) / period
         if spread > JITTER:
