@@ -243,3 +243,16 @@ def test_the_cli_refuses_bad_files_in_one_line(tmp_path, capsys) -> None:
     assert main(["excite", str(config), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "model" in err[0] and str(config) in err[0]
+
+
+def test_excite_help_reads_like_the_readme() -> None:
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "ndob.cli", "excite", "--help"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0 and "usage: ndob excite" in proc.stdout and "--out" in proc.stdout

@@ -201,3 +201,21 @@ def test_an_estimate_applied_to_the_model_is_the_loaded_robot() -> None:
         q, dq = rng.uniform(-1, 1, 7), rng.normal(size=7)
         np.testing.assert_allclose(applied.mass_matrix(q), loaded.mass_matrix(q), atol=1e-12)
         np.testing.assert_allclose(applied.gravity(q), loaded.gravity(q), atol=1e-11)
+
+
+def test_the_load_regressor_is_the_difference_of_pinocchios_inverse_dynamics() -> None:
+    """J_Fᵀ Y(v_F, a_F) π = rnea(loaded) − rnea(unloaded), at random states."""
+    from ndob.payload_id.regressor import load_regressor
+
+    unloaded, loaded = S.plants()
+    rng = np.random.default_rng(7)
+    q, dq, ddq = rng.uniform(-1.5, 1.5, (3, 20, 7))
+    rows, rigid = load_regressor(unloaded, unloaded.frame_id("tool"), q, dq, ddq)
+    pm_u, pm_l = unloaded.pin_model, loaded.pin_model
+    d_u, d_l = pm_u.createData(), pm_l.createData()
+    for s in range(20):
+        expected = pin.rnea(pm_l, d_l, q[s], dq[s], ddq[s]) - pin.rnea(
+            pm_u, d_u, q[s], dq[s], ddq[s]
+        )
+        np.testing.assert_allclose(rows[s * 7 : (s + 1) * 7] @ TRUTH, expected, atol=1e-12)
+        np.testing.assert_allclose(rigid[s], pin.rnea(pm_u, d_u, q[s], dq[s], ddq[s]), atol=1e-12)

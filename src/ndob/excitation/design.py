@@ -220,7 +220,7 @@ class Problem:
         return float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf
 
     def objective(
-        self, flat: FloatArray, power: float, softness: float
+        self, flat: FloatArray, power: float, softness: float, gradient: bool = True
     ) -> tuple[float, FloatArray]:
         """The search's smooth log cond(W) and its gradient in x (module docs): the smooth
         scale, and soft extremes of μ_i = ½ log λ_i(WᵀW), max ≈ τ log Σ exp(μ_i/τ)."""
@@ -240,6 +240,8 @@ class Problem:
         up = np.exp((mu - mu[-1]) / softness)
         down = np.exp((mu[0] - mu) / softness)
         value = float(mu[-1] + softness * np.log(up.sum()) - mu[0] + softness * np.log(down.sum()))
+        if not gradient:
+            return value, np.zeros_like(flat)
         # dμ_i = v_iᵀ Wᵀ dW v_i / λ_i, so d value / dW = W Σ_i c_i v_i v_iᵀ
         c = (up / up.sum() - down / down.sum()) / lam
         g = w @ ((vec * c) @ vec.T)

@@ -18,7 +18,8 @@ Many of these columns are linear combinations of others on every motion (a link'
 that no joint lifts, the inertia about an axis that never turns); the *base* columns are a
 largest independent subset, found by QR with column pivoting (Golub & Van Loan, §5.4.2) on
 the regressor stacked over random states: column k is kept when |R_kk| > `BASE_TOLERANCE`
-· |R_11| (Gautier 1991's numerical base parameters use the same test).
+· |R_11|, as in Gautier's numerical base parameters ("Numerical calculation of the base
+inertial parameters of robots", J. Robotic Systems 8(4), 1991).
 
 This module calls Pinocchio directly; `ndob.identify` has its own regressor for the fit,
 which the two will share once merged.

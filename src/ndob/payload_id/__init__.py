@@ -9,8 +9,7 @@ Two ways, both linear in the load's parameters π (`ndob.payload_id.regressor`):
 - `identify_payload_difference(model, loaded, unloaded, ...)`: the same motion logged with
   and without the load. The unloaded log's residual is subtracted sample by sample, so what
   the model gets wrong with or without the load (friction, link parameters, sensor offsets)
-  cancels, up to how much the two motions differ (Kubus, Kröger, Wahl, IROS 2008, use the
-  same difference for a wrist force sensor).
+  cancels, up to how much the two motions differ.
 
 Both filter q̇ and τ alike (`ndob.payload_id.signals`), fit by weighted least squares with
 standard errors, refuse a log that cannot see some parameters (naming them), and keep the

@@ -7,7 +7,7 @@ identifiable* when e_k has a component larger than `NULL_SHARE` in that null spa
 change of it, with the others, leaves every torque of the log as it was. The fit then
 refuses, naming those parameters, instead of returning an arbitrary split.
 
-**Weighted least squares** (Gautier & Khalil's two-step form): an ordinary fit gives each
+**Weighted least squares**, in two steps: an ordinary fit gives each
 joint's residual standard deviation σ_j; each row is divided by its joint's σ_j and the fit
 is solved again. The covariance of the estimate is s² (A_wᵀ A_w)⁻¹ with s² the weighted
 residual's variance over K n − p degrees of freedom; its diagonal's square roots are the
