@@ -26,9 +26,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ndob.errors import ConfigError
-from ndob.excitation.design import METHOD, ExcitationResult, run_design
+from ndob.excitation.design import METHOD
 from ndob.excitation.limits import Limits, joint_limits
 from ndob.excitation.regressor import BASE_TOLERANCE, JOINT_TERMS, check_terms
+from ndob.excitation.search import ExcitationResult, run_design
 
 __all__ = [
     "DEFAULTS",
