@@ -158,12 +158,13 @@ def _figure(result: ExcitationResult, names: tuple[str, ...]) -> object:
             for b in bounds:
                 ax.axhline(b, color=line.get_color(), ls=":", lw=0.6)
         ax.set_ylabel(label)
-    axes[0].legend(fontsize=7, ncol=min(len(names), 7), loc="upper center")
+    handles, labels_ = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels_, fontsize=7, ncol=min(len(names), 7), loc="lower center")
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(
         f"One period of the excitation (cond = {result.condition_number:.3g}); usable limits dotted"
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))  # room for the legend below
     return fig
 
 
