@@ -9,6 +9,7 @@
     ndob log-info MAPPING.toml | BAG_DIR        what a measured log holds (docs/data.md)
     ndob replay LOG.toml --out DIR              observers over a measured log
     ndob identify LOG.toml --out DIR            a model identified from a measured log
+    ndob excite EXCITE.toml --out DIR           an excitation trajectory to record one with
 
 Bad input exits with status 2 and a one-line message, never a traceback.
 """
@@ -227,6 +228,12 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_excite(args: argparse.Namespace) -> int:
+    from ndob.excitation.cli import run_from_cli
+
+    return run_from_cli(args)
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
     from ndob.identify.cli import run_from_cli
 
@@ -339,6 +346,15 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--out", required=True, help="output directory")
     ident.add_argument("--no-figures", action="store_true", help="skip the figures")
     ident.set_defaults(func=_cmd_identify)
+    ex = sub.add_parser(
+        "excite",
+        help="design a Fourier excitation trajectory for identification (minimal cond of "
+        "the base regressor within joint limits)",
+    )
+    ex.add_argument("excite", help="excitation TOML file (robot, harmonics, limits, seed)")
+    ex.add_argument("--out", required=True, help="output directory")
+    ex.add_argument("--no-figures", action="store_true", help="skip the figure")
+    ex.set_defaults(func=_cmd_excite)
     return parser
 
 
