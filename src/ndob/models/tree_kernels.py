@@ -230,6 +230,20 @@ def _kinematics(floats, ints, ws, q, n):  # type: ignore[no-untyped-def]
 
 
 @_inline
+def _velocity_and_sdot(ints, ws, dq, i):  # type: ignore[no-untyped-def]
+    """Body i's velocity v_i = v_λ(i) + S_i q̇_i (W_VEL) and Ṡ_i = v_i × S_i (W_ACC); its
+    parent's v first (parents precede children)."""
+    w = W_STRIDE * i
+    parent = ints[I_HEAD + 2 * i]
+    for k in range(6):
+        ws[w + W_VEL + k] = ws[w + W_S + k] * dq[i]
+        ws[w + W_ACC + k] = 0.0
+    if parent >= 0:
+        _add(ws, W_STRIDE * parent + W_VEL, w + W_VEL, 6)
+    _cross_motion(ws, w + W_VEL, w + W_S, 1.0, w + W_ACC)
+
+
+@_inline
 def _crba(floats, ints, ws, M):  # type: ignore[no-untyped-def]
     """M from the kinematics; turns the body inertias into composite ones."""
     n = ints[I_N]
@@ -428,15 +442,8 @@ def coriolis_matrix(floats, ints, ws, q, dq, C):  # type: ignore[no-untyped-def]
     f1, f2, f3 = W_STRIDE * n, W_STRIDE * n + 6, W_STRIDE * n + 12
     _kinematics(floats, ints, ws, q, n)
     for i in range(n):
-        w = W_STRIDE * i
-        parent = ints[I_HEAD + 2 * i]
-        for k in range(6):
-            ws[w + W_VEL + k] = ws[w + W_S + k] * dq[i]
-            ws[w + W_ACC + k] = 0.0
-        if parent >= 0:
-            _add(ws, W_STRIDE * parent + W_VEL, w + W_VEL, 6)
-        _cross_motion(ws, w + W_VEL, w + W_S, 1.0, w + W_ACC)
-        _coriolis_terms(ws, w)
+        _velocity_and_sdot(ints, ws, dq, i)
+        _coriolis_terms(ws, W_STRIDE * i)
     for r in range(n):
         for c in range(n):
             C[r, c] = 0.0
@@ -481,17 +488,10 @@ def momentum_terms(floats, ints, ws, q, dq, p, ctdq, g):  # type: ignore[no-unty
     Ṡ_jᵀ F_j, is Cᵀ q̇. Neither the (constant) armature nor gravity enters it.
     """
     n = ints[I_N]
+    _kinematics(floats, ints, ws, q, n)
     for i in range(n):
-        _place(floats, ints, ws, q, i)
-        _body_inertia(floats, ws, i, True)
         w = W_STRIDE * i
-        parent = ints[I_HEAD + 2 * i]
-        for k in range(6):
-            ws[w + W_VEL + k] = ws[w + W_S + k] * dq[i]
-            ws[w + W_ACC + k] = 0.0
-        if parent >= 0:
-            _add(ws, W_STRIDE * parent + W_VEL, w + W_VEL, 6)
-        _cross_motion(ws, w + W_VEL, w + W_S, 1.0, w + W_ACC)
+        _velocity_and_sdot(ints, ws, dq, i)
         _inertia_times(ws, w + W_INERTIA, w + W_VEL, w + W_FORCE)
     for i in range(n - 1, -1, -1):
         w = W_STRIDE * i
