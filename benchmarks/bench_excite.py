@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 from ndob.excitation import design_excitation, joint_limits
-from ndob.excitation._threads import single_blas_thread
 from ndob.excitation.search import _problem
+from ndob.identify.threads import single_blas_thread
 from ndob.models import load
 
 ACCELERATION = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)  # Franka's published limits, rad/s²

@@ -1,4 +1,5 @@
-"""Friction forms: the numpy forms against ndob's own friction kernel and the paper's equation,
+"""Friction forms: the fit evaluates the disturbance components' own kernels (one definition
+of eq. 18 and of the sigmoid), checked here against the equations written out term by term;
 and their parameters recovered from synthetic residuals by the nonlinear fit."""
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ def _velocities(seed: int, count: int = 4000) -> np.ndarray:
 
 
 @pytest.mark.parametrize("epsilon", [None, 0.02])
-def test_stribeck_form_is_the_disturbance_kernel(epsilon):
-    """`friction.stribeck` against `StribeckFriction.friction_torque` (eq. 18's kernel)."""
+def test_stribeck_form_over_samples_is_the_kernel_sample_by_sample(epsilon):
+    """`friction.stribeck` (the samples as the kernel's joints) against one call a sample."""
     v = np.linspace(-1.0, 1.0, 41)
     params = (0.3, 0.6, 0.2, 0.05)
     kernel = StribeckFriction((params[0],), (params[1],), (params[2],), (params[3],), epsilon)

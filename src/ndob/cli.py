@@ -197,6 +197,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         bandwidth=spec.bandwidth,
         velocity=spec.velocity,
         period=spec.period,
+        friction=spec.friction,
     )
     reports = None
     if spec.detection is not None:
@@ -213,6 +214,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
                 bandwidth=spec.bandwidth,
                 velocity=spec.velocity,
                 period=tuned,
+                friction=spec.friction,
             )
             for label, log in (spec.calibration or {}).items()
         }

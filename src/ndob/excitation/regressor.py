@@ -16,13 +16,11 @@ are linear in their own parameters; the excitation is designed for the same colu
 
 Many of these columns are linear combinations of others on every motion (a link's mass
 that no joint lifts, the inertia about an axis that never turns); the *base* columns are a
-largest independent subset, found by QR with column pivoting (Golub & Van Loan, §5.4.2) on
-the regressor stacked over random states: column k is kept when |R_kk| > `BASE_TOLERANCE`
-· |R_11|, as in Gautier's numerical base parameters ("Numerical calculation of the base
-inertial parameters of robots", J. Robotic Systems 8(4), 1991).
-
-This module calls Pinocchio directly; `ndob.identify` has its own regressor for the fit,
-which the two will share once merged.
+largest independent subset, found as the identification finds them
+(`ndob.identify.base.independent_columns`: columns equilibrated, then QR with column
+pivoting, Golub & Van Loan §5.4.2; column k kept when |R_kk| > `BASE_TOLERANCE` · |R_11|,
+as in Gautier's numerical base parameters, J. Robotic Systems 8(4), 1991) on the regressor
+stacked over random states. The joint terms' columns are `ndob.identify.regressor`'s.
 """
 
 from __future__ import annotations
@@ -34,10 +32,15 @@ import numpy as np
 import pinocchio as pin
 
 from ndob._validate import FloatArray
-from ndob.errors import ConfigError, ModelError
+from ndob.errors import ConfigError
+from ndob.identify.base import independent_columns
+from ndob.identify.regressor import joint_regressor, pin_model_of
 
 #: The per-joint terms a regressor may carry, in column order after the links' parameters.
 JOINT_TERMS = ("viscous", "coulomb", "offset", "armature")
+#: Each term's block in `ndob.identify.regressor.joint_regressor` ([armature | viscous |
+#: Coulomb | offset], n columns each).
+_JOINT_BLOCK = {"armature": 0, "viscous": 1, "coulomb": 2, "offset": 3}
 #: Pinocchio's order of a link's 10 parameters.
 LINK_PARAMETERS = ("m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz")
 #: Relative threshold on |R_kk| / |R_11| of the pivoted QR for a column to be a base column.
@@ -47,14 +50,8 @@ BASE_STATES = 200
 
 
 def pinocchio_of(model: object) -> pin.Model:
-    """The `pinocchio.Model` inside an ndob `PinocchioModel` (a `ModelError` otherwise)."""
-    pm = getattr(model, "pin_model", None)
-    if not isinstance(pm, pin.Model):
-        raise ModelError(
-            f"the regressor needs a robot loaded through Pinocchio (a PinocchioModel), got "
-            f"{type(model).__name__}; load('scara_pinocchio') is the SCARA through Pinocchio"
-        )
-    return pm
+    """The `pinocchio.Model` inside an ndob `PinocchioModel` (`ndob.identify`'s check)."""
+    return pin_model_of(model)
 
 
 def check_terms(terms: Sequence[str], where: str = "joint_terms") -> tuple[str, ...]:
@@ -132,15 +129,12 @@ class Regressor:
         for s in range(k):
             rows = slice(s * n, (s + 1) * n)
             out[rows, : self.n_link_columns] = self.links(data, q[s], dq[s], ddq[s])
-        for term in self.terms:
-            values = {
-                "viscous": dq,
-                "coulomb": np.sign(dq),
-                "offset": np.ones_like(dq),
-                "armature": ddq,
-            }[term]
-            for j in range(n):
-                out[j::n, self.term_column(term, j)] = values[:, j]
+        if self.terms:  # the identification's own joint columns, sgn for Coulomb (ε = 0)
+            joint = joint_regressor(dq, ddq, 0.0).reshape(k * n, 4 * n)
+            for term in self.terms:
+                block = _JOINT_BLOCK[term] * n
+                start = self.term_column(term, 0)
+                out[:, start : start + n] = joint[:, block : block + n]
         return out
 
 
@@ -163,12 +157,9 @@ def random_states(
 
 def base_columns(stacked: FloatArray, tolerance: float = BASE_TOLERANCE) -> tuple[int, ...]:
     """The base columns of a regressor stacked over states rich enough to show every
-    independent direction (module docs), in increasing order."""
-    from scipy.linalg import qr
-
-    _, r, pivots = qr(stacked, mode="economic", pivoting=True)
-    diag = np.abs(np.diag(r))
-    if diag.size == 0 or diag[0] == 0.0:
+    independent direction, in increasing order: `ndob.identify.base.independent_columns`,
+    the identification's own rank decision."""
+    independent, _, _ = independent_columns(stacked, tolerance)
+    if independent.size == 0:
         raise ConfigError("the regressor is zero on every state: no parameter can be seen")
-    rank = int(np.sum(diag > tolerance * diag[0]))
-    return tuple(sorted(int(c) for c in pivots[:rank]))
+    return tuple(int(c) for c in independent)

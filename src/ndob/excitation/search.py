@@ -17,7 +17,6 @@ from scipy.optimize import minimize
 
 from ndob._validate import FloatArray
 from ndob.errors import ConfigError
-from ndob.excitation._threads import single_blas_thread
 from ndob.excitation.design import PEAK_GRID, SCHEDULE, Problem, basis, coefficients
 from ndob.excitation.limits import Limits
 from ndob.excitation.regressor import (
@@ -27,6 +26,7 @@ from ndob.excitation.regressor import (
     base_columns,
     random_states,
 )
+from ndob.identify.threads import single_blas_thread
 from ndob.references import Fourier
 
 

@@ -121,6 +121,17 @@ def _pivoted_rank(scaled: FloatArray, tolerance: float) -> tuple[IntArray, int, 
     return pivots, rank, diag
 
 
+def independent_columns(
+    stacked: FloatArray, tolerance: float = RANK_TOLERANCE
+) -> tuple[IntArray, IntArray, IntArray]:
+    """(independent, dependent, kept) columns of a stacked regressor, each sorted: columns of
+    relative norm ≤ `tolerance` are dropped, the rest equilibrated to unit norm and split by
+    QR with column pivoting at |R_kk| > `tolerance` |R_11| (the module docs)."""
+    kept, _, scaled = _scaled(stacked, tolerance)
+    pivots, rank, _ = _pivoted_rank(scaled, tolerance)
+    return np.sort(kept[pivots[:rank]]), np.sort(kept[pivots[rank:]]), kept
+
+
 def structural_base(
     model: object,
     layout: Layout,
@@ -137,11 +148,9 @@ def structural_base(
     stacked = np.concatenate(
         [rigid_body_regressor(model, q, dq, ddq), joint_regressor(dq, ddq, epsilon)], axis=2
     ).reshape(-1, layout.size)
-    kept, _, scaled = _scaled(stacked, tolerance)
-    pivots, rank, _ = _pivoted_rank(scaled, tolerance)
-    independent = np.sort(kept[pivots[:rank]])
-    dependent = np.sort(kept[pivots[rank:]])
+    independent, dependent, kept = independent_columns(stacked, tolerance)
     unseen = np.setdiff1d(np.arange(layout.size), kept)
+    rank = independent.size
     k_d, *_ = np.linalg.lstsq(stacked[:, independent], stacked[:, dependent], rcond=None)
     combination = np.zeros((rank, layout.size))
     combination[np.arange(rank), independent] = 1.0

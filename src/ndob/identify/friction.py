@@ -53,21 +53,25 @@ MIN_SLOPE = 1e-3
 
 
 def stribeck(v: FloatArray, params: FloatArray, epsilon: float = 0.0) -> FloatArray:
-    """Eq. (18): params = (F_c, F_s, F_v, v_s); s = sgn (ε = 0) or tanh(v/ε)."""
-    fc, fs, fv, vs = params
-    e = np.exp(-((np.asarray(v) / vs) ** 2))
-    s = coulomb_shape(v, epsilon)
-    return fc * s * (1.0 - e) + fs * s * e + fv * np.asarray(v)
+    """Eq. (18) at velocities v by `StribeckFriction`'s own kernel: params = (F_c, F_s, F_v,
+    v_s); s = sgn (ε = 0) or tanh(v/ε). (One joint's parameters broadcast over the samples,
+    which the kernel takes as joints.)"""
+    from ndob.disturbances import StribeckFriction
+
+    fc, fs, fv, vs = (float(p) for p in params)
+    term = StribeckFriction((fc,), (fs,), (fv,), (vs,), smooth_epsilon=epsilon or None)
+    flat = np.ascontiguousarray(v, dtype=float).ravel()
+    return term.friction_torque(flat).reshape(np.shape(v))
 
 
 def sigmoid(v: FloatArray, params: FloatArray) -> FloatArray:
-    """Gaz et al. (2019): params = (φ₁, φ₂, φ₃) (module docs)."""
-    p1, p2, p3 = params
+    """Gaz et al. (2019) at velocities v by `SigmoidFriction`'s own kernel: params = (φ₁,
+    φ₂, φ₃) (module docs)."""
+    from ndob.disturbances import SigmoidFriction
 
-    def logistic(x: FloatArray) -> FloatArray:
-        return 0.5 * (1.0 + np.tanh(0.5 * x))  # 1 / (1 + e^{−x}) without overflow
-
-    return p1 * logistic(p2 * (np.asarray(v) + p3)) - p1 * logistic(np.asarray(p2 * p3))
+    p1, p2, p3 = (float(p) for p in params)
+    flat = np.ascontiguousarray(v, dtype=float).ravel()
+    return SigmoidFriction((p1,), (p2,), (p3,)).friction_torque(flat).reshape(np.shape(v))
 
 
 def evaluate(form: str, v: FloatArray, params: FloatArray, epsilon: float) -> FloatArray:

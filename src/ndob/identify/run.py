@@ -29,6 +29,7 @@ from ndob.identify.fit import Identification, IdentifyOptions, identify
 from ndob.identify.parameters import BoolArray, FloatArray, layout_of, prior_vector
 from ndob.identify.regressor import pin_model_of, predict, regressor
 from ndob.identify.signals import Signals
+from ndob.identify.threads import single_blas_thread
 from ndob.logs.log import RobotLog
 
 FIT_SIDES = ("before", "after", "all")
@@ -164,7 +165,19 @@ def run_identification(
     options: IdentifyOptions,
     sweep: tuple[float, ...] = (),
 ) -> IdentifyRun:
-    """The run of the module docs."""
+    """The run of the module docs, with one BLAS thread (`ndob.identify.threads`)."""
+    with single_blas_thread():
+        return _run(log, model, split, spec, options, sweep)
+
+
+def _run(
+    log: RobotLog,
+    model: object,
+    split: Split,
+    spec: FilterSpec,
+    options: IdentifyOptions,
+    sweep: tuple[float, ...],
+) -> IdentifyRun:
     clock = time.perf_counter()
     seconds: dict[str, float] = {}
     pm = pin_model_of(model)

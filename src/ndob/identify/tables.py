@@ -71,6 +71,25 @@ class FrictionTable:
         return out
 
 
+    def as_disturbance(self) -> Any:
+        """This form as the registry's disturbance term (τ_d = −τ_f), for a plant or a
+        model of `ndob.simulate`: `SigmoidFriction` (`sigmoid_friction`) or
+        `StribeckFriction` (`stribeck`; viscous + Coulomb is eq. (18) with F_s = F_c). The
+        offset is the torque sensor's, not a force on the robot, so it is not in it."""
+        from ndob.disturbances import SigmoidFriction, StribeckFriction
+
+        p = self.parameters
+        eps = self.smooth_epsilon or None
+        if self.form == "sigmoid":
+            return SigmoidFriction(p["phi1"], p["phi2"], p["phi3"])
+        if self.form == "stribeck":
+            return StribeckFriction(
+                p["coulomb"], p["static"], p["viscous"], p["stribeck_velocity"], eps
+            )
+        ones = (1.0,) * len(p["coulomb"])
+        return StribeckFriction(p["coulomb"], p["coulomb"], p["viscous"], ones, eps)
+
+
 @dataclass(frozen=True)
 class FrictionFile:
     """A parsed `friction.toml` (module docs)."""

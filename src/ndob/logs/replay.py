@@ -126,6 +126,27 @@ def build_observers(
     return out
 
 
+def _describe(friction: Any) -> str:
+    form = getattr(friction, "form", None)
+    return f"{type(friction).__name__} ({form})" if form else type(friction).__name__
+
+
+def _without_friction(log: RobotLog, friction: Any, tau: np.ndarray) -> np.ndarray:
+    """τ − friction.torque(q̇) (module docs of `replay`), refused when q̇ is not logged."""
+    if not callable(getattr(friction, "torque", None)):
+        raise ConfigError(
+            f"friction must have torque(dq) -> (N, n) (an ndob.identify FrictionTable), got "
+            f"{type(friction).__name__}"
+        )
+    if log.dq is None:
+        raise ConfigError(
+            f"the log {log.source} has no q̇: a friction of q̇ cannot be taken out of its τ "
+            "(log q̇, or replay without friction=)"
+        )
+    known = _series(friction.torque(np.asarray(log.dq)), tau.shape, "friction.torque(dq)")
+    return np.ascontiguousarray(tau - known)
+
+
 def _check_velocity(log: RobotLog, velocity: SensorStage | None) -> None:
     """Savitzky–Golay weights hold for evenly spaced samples only: refused on uneven Δt."""
     if getattr(velocity, "method", None) != "savitzky_golay" or log.n_samples < 2:
@@ -180,6 +201,7 @@ def replay(
     velocity: SensorStage | None = None,
     reference: tuple[Any, Any] | None = None,
     period: float | None = None,
+    friction: Any = None,
     path: str = "auto",
     registry: Any = None,
 ) -> ReplayResult:
@@ -193,6 +215,10 @@ def replay(
         velocity: the q̇ estimator when the log has no q̇ (required then; refused when the
             log has q̇, so that which q̇ was used is never a guess).
         reference: (q_d, q̇_d), each (N, n), for observers with a tracking-error coupling.
+        friction: a known joint friction and sensor offset to take out of the logged τ
+            before the observers read it: anything with `torque(dq) -> (N, n)` giving what
+            they add to the measured τ (`ndob.identify`'s `FrictionTable`: τ_f(q̇) + o).
+            τ̂ then estimates what the model and this friction still miss.
         period: the control period (s) that observers given by kind are tuned for; the
             log's nominal period (`log.period`) when it has one, required otherwise. Every
             observer still integrates with each sample's own Δt.
@@ -231,6 +257,8 @@ def replay(
     q = np.ascontiguousarray(log.q)
     tau = np.ascontiguousarray(log.tau)
     dq = q if log.dq is None else np.ascontiguousarray(log.dq)  # not read when estimated
+    if friction is not None:
+        tau = _without_friction(log, friction, tau)
     if reference is not None:
         if len(reference) != 2:
             raise ConfigError("reference must be the pair (q_d, dq_d)")
@@ -276,6 +304,7 @@ def replay(
         "tuning_period_source": period_source,
         "bandwidth": bandwidth,
         "velocity": None if velocity is None else type(velocity).__name__,
+        "friction": None if friction is None else _describe(friction),
         "reference": "given" if coupled else "none: QD, DQD = q, q̇ (coupling terms vanish)",
     }
     return ReplayResult(

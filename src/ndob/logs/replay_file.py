@@ -5,13 +5,17 @@
     time_base = "stamps"             #   "ur10_ext_observer" | "panda_excitation"), or an NPZ
 
     [model]                          # optional when the log declares its model
-    name = "panda"                   # a bundled robot (`ndob models`) or a URDF path
+    name = "panda"                   # a bundled robot (`ndob models`) or a URDF path, or
+    # identified = "out/id/model.urdf"  # `ndob identify`'s model (with its friction.toml:
+                                     #   armature, gravity, tool frame)
 
     [replay]
     bandwidth = 20.0                 # rad/s, for every observer given without its own
     velocity = "backward_difference" # only for a log without dq: a VelocityEstimator method
     period = 0.001                   # s, what observers by kind are tuned for: required when
                                      #   the log has no nominal period (rate)
+    friction = "out/id/friction.toml" # optional: `ndob identify`'s table, taken out of τ
+    friction_form = "sigmoid"        #   with it: which of its forms
 
     [observers]                      # name = { kind = ..., its keys } (kind: the name)
     momentum = {}
@@ -48,8 +52,8 @@ from ndob.scenario.load import fill
 
 SECTIONS = {
     "log": LOG_KEYS,
-    "model": ("name",),
-    "replay": ("bandwidth", "velocity", "period"),
+    "model": ("name", "identified"),
+    "replay": ("bandwidth", "velocity", "period", "friction", "friction_form"),
     "observers": None,  # any names
     "detection": DETECTION_KEYS,
 }
@@ -66,7 +70,26 @@ class ReplayFile:
     velocity: Any
     detection: DetectionSpec | None = None
     period: float | None = None
+    friction: Any = None
     calibration: dict[str, RobotLog] | None = None
+
+
+def _friction(where: str, options: Mapping[str, Any], base: Path) -> Any:
+    """[replay] friction (a friction.toml) and friction_form → its `FrictionTable`."""
+    if "friction" not in options:
+        if "friction_form" in options:
+            raise ConfigError(f"{where}: friction_form needs friction (a friction.toml)")
+        return None
+    from ndob.identify.tables import read_friction
+
+    table = read_friction(base / str(options["friction"]))
+    form = options.get("friction_form")
+    if form not in table.tables:
+        raise ConfigError(
+            f"{where}: friction_form must name one of the table's forms "
+            f"({', '.join(table.tables)}), got {form!r}"
+        )
+    return table.tables[form]
 
 
 def load_log_section(section: Mapping[str, Any], base: Path, where: str) -> RobotLog:
@@ -148,13 +171,20 @@ def load_replay_file(path: str | Path) -> ReplayFile:
             raise ConfigError(f"{where}: section [{name}] is required")
     base = file.parent
     model_section = check_keys(f"{where} [model]", raw.get("model", {}), SECTIONS["model"])  # type: ignore[arg-type]
-    robot = model_section.get("name") or declared_model(raw["log"], base, f"{where} [log]")
-    if not robot:
-        raise ConfigError(
-            f"{where} [model]: 'name' is required (a bundled robot, `ndob models`): the log "
-            "declares no model"
-        )
-    model = load_model(str(robot), f"{where} [model]")
+    if "identified" in model_section:
+        if "name" in model_section:
+            raise ConfigError(f"{where} [model]: give name or identified, not both")
+        from ndob.identify.tables import load_identified
+
+        model = load_identified(base / str(model_section["identified"]))
+    else:
+        robot = model_section.get("name") or declared_model(raw["log"], base, f"{where} [log]")
+        if not robot:
+            raise ConfigError(
+                f"{where} [model]: 'name' is required (a bundled robot, `ndob models`): the "
+                "log declares no model"
+            )
+        model = load_model(str(robot), f"{where} [model]")
     log = load_log_table(raw["log"], base, f"{where} [log]", model)
     options = check_keys(f"{where} [replay]", raw.get("replay", {}), SECTIONS["replay"])  # type: ignore[arg-type]
     observers = raw["observers"]
@@ -176,6 +206,7 @@ def load_replay_file(path: str | Path) -> ReplayFile:
         bandwidth=options.get("bandwidth"),
         velocity=None if velocity is None else VelocityEstimator(method=str(velocity)),
         period=options.get("period"),
+        friction=_friction(f"{where} [replay]", options, base),
         detection=detection,
         calibration=calibration,
     )

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ndob._validate import FloatArray
-from ndob.errors import ConfigError
+from ndob.errors import ConfigError, IdentificationError
 
 #: σ_i / σ_1 below which a direction of the (column-normalised) regressor is not seen.
 RANK_TOLERANCE = 1e-6
@@ -46,8 +46,9 @@ RANK_TOLERANCE = 1e-6
 NULL_SHARE = 0.01
 
 
-class NotIdentifiable(ConfigError):
-    """The log cannot see some parameters; `parameters` names them."""
+class NotIdentifiable(IdentificationError):
+    """`ndob.errors.IdentificationError` for a load: `parameters` names the ones the log
+    cannot see."""
 
     def __init__(self, message: str, parameters: Sequence[str]) -> None:
         super().__init__(message)

@@ -1,23 +1,16 @@
-"""The signals a fit reads from a log: q, q̇, q̈ and τ, filtered alike, without phase.
+"""The signals a payload fit reads from a log: q, q̇, q̈ and τ.
 
-q̈ is never logged, and differentiating a measured q̇ amplifies its noise by the frequency.
-The log's q̇ (or, without one, the central difference of q) and its τ go through the same
-zero-phase low-pass filter, a 4th-order Butterworth at `cutoff` Hz run forwards and
-backwards (`scipy.signal.sosfiltfilt`: gain |H(f)|², no delay), so the model and the
-measurement see the same attenuation; q̈ is the central difference of the filtered q̇
-(`numpy.gradient`, second order on the log's own time stamps). q itself is not filtered:
-position noise is small and the regressor is smooth in q. `cutoff=None` skips the
-filter (noise-free or already filtered data); it must be said explicitly.
-
-The filter assumes evenly spaced samples: a log whose Δt varies by more than `JITTER` of
-its median is refused. `trim` samples are dropped at each end, where the forward-backward
-filter and the differences are least accurate: 3 / (cutoff Δt) of them (three time
-constants of the filter), and one without a filter.
+With a cutoff, they are `ndob.identify.filtering.prepare`'s, the one filter of ndob's
+identification (a zero-phase Butterworth on q, q̇ and τ alike on the log's grid, q̈ by
+central differences of the filtered q̇, 3 / cutoff s dropped at each end), so a payload is
+fitted on signals made exactly as the links' parameters are. `cutoff=None`, which must be
+said explicitly, skips the filter for noise-free or already filtered data: q̇ is the log's
+(or the central difference of q), q̈ its central difference on the log's own stamps, and
+one sample is dropped at each end.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,15 +19,10 @@ import numpy as np
 from ndob._validate import FloatArray
 from ndob.errors import ConfigError
 
-#: Largest spread of Δt (relative to the median) a filtered log may have.
-JITTER = 0.05
-#: Order of the Butterworth low-pass.
-ORDER = 4
-
 
 @dataclass(frozen=True)
 class Signals:
-    """What the fit reads: (K,) times and (K, n) q, q̇, q̈, τ, after filtering and trimming."""
+    """What the fit reads: (K,) times and (K, n) q, q̇, q̈, τ; `cutoff` None: unfiltered."""
 
     time: FloatArray
     q: FloatArray
@@ -42,55 +30,36 @@ class Signals:
     ddq: FloatArray
     tau: FloatArray
     cutoff: float | None
-    trimmed: int
 
 
-def _cutoff(cutoff: object, period: float) -> float | None:
+def _cutoff(cutoff: object) -> float | None:
     if cutoff is None:
         return None
     if isinstance(cutoff, bool) or not isinstance(cutoff, int | float):
         raise ConfigError(f"filter_cutoff must be a number (Hz) or None, got {cutoff!r:.80}")
-    value = float(cutoff)
-    nyquist = 0.5 / period
-    if not 0.0 < value < nyquist:
-        raise ConfigError(
-            f"filter_cutoff must be in (0, {nyquist:g}) Hz (the log's Nyquist frequency), "
-            f"got {cutoff!r}"
-        )
-    return value
+    return float(cutoff)
 
 
 def prepare(log: Any, cutoff: float | None) -> Signals:
     """The fit's signals of a `RobotLog` (module docs)."""
-    from scipy.signal import butter, sosfiltfilt
+    from ndob.identify.filtering import FilterSpec
+    from ndob.identify.filtering import prepare as filtered
 
-    t: Any = np.asarray(log.time, dtype=np.float64)
-    q: Any = np.asarray(log.q, dtype=np.float64)
-    tau: Any = np.asarray(log.tau, dtype=np.float64)
-    dq_logged = log.dq
-    dt = np.diff(t)
-    period = float(np.median(dt))
-    fc = _cutoff(cutoff, period)
-    trim = 1 if fc is None else int(math.ceil(3.0 / (fc * period)))
-    if t.size < 2 * trim + 3:
-        raise ConfigError(
-            f"the log has {t.size} samples; a fit with filter_cutoff = {cutoff!r} drops {trim} "
-            f"at each end and needs at least {2 * trim + 3}: record a longer log"
-        )
-    dq: Any = (
-        np.gradient(q, t, axis=0) if dq_logged is None else np.asarray(dq_logged, dtype=np.float64)
-    )
+    fc = _cutoff(cutoff)
     if fc is not None:
-        spread = float(np.max(np.abs(dt - period))) / period
-        if spread > JITTER:
-            raise ConfigError(
-                f"the log's sample period varies by {100 * spread:.3g} % of its median "
-                f"({period:g} s), more than the {100 * JITTER:g} % a zero-phase filter allows; "
-                "resample it or give filter_cutoff = None with filtered signals"
-            )
-        sos = butter(ORDER, fc, btype="low", fs=1.0 / period, output="sos")
-        dq = sosfiltfilt(sos, dq, axis=0)
-        tau = sosfiltfilt(sos, tau, axis=0)
+        try:
+            sig = filtered(log, FilterSpec(fc))
+        except ConfigError as exc:
+            raise ConfigError(f"filter_cutoff = {cutoff!r}: {exc}") from None
+        return Signals(sig.time, sig.q, sig.dq, sig.ddq, sig.tau, fc)
+    t = np.asarray(log.time, dtype=np.float64)
+    if t.size < 5:
+        raise ConfigError(
+            f"the log has {t.size} samples; a fit needs at least 5: record a longer log"
+        )
+    q = np.asarray(log.q, dtype=np.float64)
+    dq = np.gradient(q, t, axis=0) if log.dq is None else np.asarray(log.dq, dtype=np.float64)
     ddq = np.gradient(dq, t, axis=0)
-    keep = slice(trim, t.size - trim)
-    return Signals(t[keep], q[keep], dq[keep], ddq[keep], tau[keep], fc, trim)
+    keep = slice(1, t.size - 1)
+    tau = np.asarray(log.tau, dtype=np.float64)
+    return Signals(t[keep], q[keep], dq[keep], ddq[keep], tau[keep], None)
