@@ -17,9 +17,17 @@ def main(names: list[str]) -> None:
     scripts = sorted(HERE.glob("bench_*.py"))
     if names:
         scripts = [s for s in scripts if s.stem.removeprefix("bench_") in names]
+    unknown = sorted(set(names) - {s.stem.removeprefix("bench_") for s in scripts})
+    if unknown:
+        raise SystemExit(f"no benchmark named {', '.join(unknown)}; see {HERE}/bench_*.py")
+    argv = sys.argv
     for script in scripts:
         print(f"\n=== {script.name} ===", flush=True)
-        runpy.run_path(str(script), run_name="__main__")
+        sys.argv = [str(script)]  # each script parses its own options, not these names
+        try:
+            runpy.run_path(str(script), run_name="__main__")
+        finally:
+            sys.argv = argv
 
 
 if __name__ == "__main__":

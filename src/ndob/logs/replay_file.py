@@ -184,7 +184,7 @@ def load_replay_file(path: str | Path) -> ReplayFile:
                 f"{where} [model]: 'name' is required (a bundled robot, `ndob models`): the "
                 "log declares no model"
             )
-        model = load_model(str(robot), f"{where} [model]")
+        model = load_model(str(robot), f"{where} [model]", base)
     log = load_log_table(raw["log"], base, f"{where} [log]", model)
     options = check_keys(f"{where} [replay]", raw.get("replay", {}), SECTIONS["replay"])  # type: ignore[arg-type]
     observers = raw["observers"]

@@ -127,12 +127,12 @@ def declared_model(table: Any, base: Path, where: str) -> str | None:
     return None
 
 
-def load_model(name: str, where: str) -> Any:
-    """A bundled robot by name, or a URDF by path."""
+def load_model(name: str, where: str, base: Path | None = None) -> Any:
+    """A bundled robot by name, or a URDF by path (relative to `base`, the file naming it)."""
     from ndob.models import from_urdf, load
 
     if name.endswith(".urdf"):
-        return from_urdf(name)
+        return from_urdf(name if base is None else base / name)
     try:
         return load(name)
     except Exception as exc:  # the registry's own message names the robots
