@@ -70,7 +70,6 @@ class FrictionTable:
             out[:, j] = evaluate(self.form, dq[:, j], params, self.smooth_epsilon) + self.offset[j]
         return out
 
-
     def as_disturbance(self) -> Any:
         """This form as the registry's disturbance term (τ_d = −τ_f), for a plant or a
         model of `ndob.simulate`: `SigmoidFriction` (`sigmoid_friction`) or
