@@ -14,6 +14,25 @@ from ndob.observers import PaperObserver
 from ndob.references import SquareWave
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _mujoco_log_in_a_temporary_folder(tmp_path_factory):  # type: ignore[no-untyped-def]
+    """MuJoCo writes its warnings (a diverging test plant's "Nan, Inf or huge value in
+    QACC") to MUJOCO_LOG.TXT in the working directory; keep them in the session's
+    temporary folder instead, through MuJoCo's own warning callback."""
+    import mujoco
+
+    log = tmp_path_factory.mktemp("mujoco") / "MUJOCO_LOG.TXT"
+    previous = mujoco.get_mju_user_warning()
+
+    def write(message: str) -> None:
+        with open(log, "a", encoding="utf-8") as f:
+            f.write(message + "\n")
+
+    mujoco.set_mju_user_warning(write)
+    yield log
+    mujoco.set_mju_user_warning(previous)
+
+
 @dataclass(frozen=True)
 class Rotor:
     """A one-joint horizontal rotor of inertia `inertia`: M = inertia, C = 0, G = 0.
