@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from ndob.excitation import design_excitation, joint_limits
-from ndob.excitation.search import _problem
+from ndob.identify.excite import design_excitation, joint_limits
+from ndob.identify.excite.search import _problem
 from ndob.identify.threads import single_blas_thread
 from ndob.models import load
 

@@ -40,7 +40,7 @@ def payload_inertia() -> pin.Inertia:
 @functools.lru_cache(maxsize=1)
 def excitation():  # type: ignore[no-untyped-def]
     """The test's excitation: 5 harmonics of 0.25 Hz on the Panda (one restart: seconds)."""
-    from ndob.excitation import design_excitation
+    from ndob.identify.excite import design_excitation
     from ndob.models import load
 
     return design_excitation(

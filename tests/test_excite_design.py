@@ -15,7 +15,7 @@ import pytest
 
 import excite_support as S
 from ndob.errors import ConfigError
-from ndob.excitation import design_excitation
+from ndob.identify.excite import design_excitation
 from ndob.models import load
 
 

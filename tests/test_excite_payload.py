@@ -20,14 +20,14 @@ import pytest
 
 import excite_support as S
 from ndob.errors import ConfigError
-from ndob.models import load, with_payload
-from ndob.payload_id import (
+from ndob.identify.payload import (
     NotIdentifiable,
     PayloadEstimate,
     apply_payload,
     identify_payload,
     identify_payload_difference,
 )
+from ndob.models import load, with_payload
 
 TRUTH = S.payload_inertia().toDynamicParameters()
 
@@ -205,7 +205,7 @@ def test_an_estimate_applied_to_the_model_is_the_loaded_robot() -> None:
 
 def test_the_load_regressor_is_the_difference_of_pinocchios_inverse_dynamics() -> None:
     """J_Fᵀ Y(v_F, a_F) π = rnea(loaded) − rnea(unloaded), at random states."""
-    from ndob.payload_id.regressor import load_regressor
+    from ndob.identify.payload.regressor import load_regressor
 
     unloaded, loaded = S.plants()
     rng = np.random.default_rng(7)

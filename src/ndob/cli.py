@@ -231,7 +231,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_excite(args: argparse.Namespace) -> int:
-    from ndob.excitation.cli import run_from_cli
+    from ndob.identify.excite.cli import run_from_cli
 
     return run_from_cli(args)
 

@@ -5,6 +5,10 @@ makes those signals from a `RobotLog` (one zero-phase filter for q, q̇, τ; q̈
 `run_identification` splits a log into fit and held-out parts and reports both ways;
 `identified_model` is the result as a `PinocchioModel`, `urdf_text` / `load_identified`
 its URDF and friction table. The maths, the choices and the workflow: docs/identification.md.
+
+Two subpackages build on these: `ndob.identify.excite` (`ndob excite`: a Fourier excitation
+that makes the base parameters well conditioned) and `ndob.identify.payload` (the 10
+parameters of a load at the tool; docs/excitation_and_payload.md).
 """
 
 from typing import Any

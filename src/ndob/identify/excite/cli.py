@@ -1,5 +1,5 @@
 """`ndob excite EXCITE.toml --out DIR [--no-figures]`: design an excitation trajectory and
-write `excitation.toml`, `report.md` and its figure (`ndob.excitation.report`)."""
+write `excitation.toml`, `report.md` and its figure (`ndob.identify.excite.report`)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import argparse
 
 def run_from_cli(args: argparse.Namespace) -> int:
     from ndob.errors import ConfigError
-    from ndob.excitation import design_excitation
-    from ndob.excitation.config import load_excite_file
-    from ndob.excitation.report import write_excitation
+    from ndob.identify.excite import design_excitation
+    from ndob.identify.excite.config import load_excite_file
+    from ndob.identify.excite.report import write_excitation
     from ndob.io.files import check_out_argument
 
     check_out_argument(args.out)

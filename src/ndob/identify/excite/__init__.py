@@ -1,7 +1,7 @@
 """Excitation design for identification: `design_excitation` and `ndob excite`.
 
 ```python
-from ndob.excitation import design_excitation
+from ndob.identify.excite import design_excitation
 from ndob.models import load
 
 panda = load("panda")
@@ -14,7 +14,7 @@ result.condition_number     # cond of the base regressor over one period
 result.start_posture        # q(0): bring the robot there, at rest, before it starts
 ```
 
-The maths and choices are in `ndob.excitation.design` and `docs/excitation_and_payload.md`.
+The maths and choices are in `ndob.identify.excite.design` and `docs/excitation_and_payload.md`.
 """
 
 from __future__ import annotations
@@ -26,10 +26,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ndob.errors import ConfigError
-from ndob.excitation.design import METHOD
-from ndob.excitation.limits import Limits, joint_limits
-from ndob.excitation.regressor import BASE_TOLERANCE, JOINT_TERMS, check_terms
-from ndob.excitation.search import ExcitationResult, run_design
+from ndob.identify.excite.design import METHOD
+from ndob.identify.excite.limits import Limits, joint_limits
+from ndob.identify.excite.regressor import BASE_TOLERANCE, JOINT_TERMS, check_terms
+from ndob.identify.excite.search import ExcitationResult, run_design
 
 __all__ = [
     "DEFAULTS",
@@ -67,7 +67,7 @@ def _integer(value: object, key: str) -> int:
 
 
 def _offset(offset: ArrayLike | str, limits: Limits) -> tuple[np.ndarray, str]:
-    from ndob.excitation.limits import _vector
+    from ndob.identify.excite.limits import _vector
 
     n = limits.lower.size
     if isinstance(offset, str):
@@ -105,7 +105,7 @@ def design_excitation(
     joint_terms: Sequence[str] = DEFAULTS["joint_terms"],
 ) -> ExcitationResult:
     """The Fourier excitation of `model` (a `PinocchioModel`) minimising cond of its base
-    regressor within the limits, at rest at t = 0 (`ndob.excitation.design`).
+    regressor within the limits, at rest at t = 0 (`ndob.identify.excite.design`).
 
     - `harmonics` N ≥ 2 and `base_frequency` (Hz): the series; one period is 1/f s.
     - `acceleration_limits` (rad/s², per joint or one for all): required; position and

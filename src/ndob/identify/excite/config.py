@@ -28,7 +28,7 @@ from typing import Any
 
 from ndob._validate import read_text
 from ndob.errors import ConfigError
-from ndob.excitation import DEFAULTS
+from ndob.identify.excite import DEFAULTS
 from ndob.scenario.fields import (
     REQUIRED,
     Field,
@@ -61,7 +61,7 @@ SPECIAL = ("offset", "velocity_limits", "position_limits")
 @dataclass(frozen=True)
 class ExciteFile:
     """A parsed excitation file: the robot, and the keyword arguments of
-    `ndob.excitation.design_excitation`."""
+    `ndob.identify.excite.design_excitation`."""
 
     source: Path
     model: Any

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ndob.excitation.search import ExcitationResult
+from ndob.identify.excite.search import ExcitationResult
 from ndob.io.files import OutputFolder
 from ndob.io.report import md
 

@@ -1,6 +1,6 @@
 """Payload identification: the 10 inertial parameters of a load at the tool, from logs.
 
-Two ways, both linear in the load's parameters π (`ndob.payload_id.regressor`):
+Two ways, both linear in the load's parameters π (`ndob.identify.payload.regressor`):
 
 - `identify_payload(model, log, ...)`: a log of the loaded robot and the unloaded model.
   The residual τ − (M q̈ + C q̇ + G)_unloaded (+ the unloaded robot's known friction τ_d,
@@ -11,9 +11,9 @@ Two ways, both linear in the load's parameters π (`ndob.payload_id.regressor`):
   the model gets wrong with or without the load (friction, link parameters, sensor offsets)
   cancels, up to how much the two motions differ.
 
-Both filter q̇ and τ alike (`ndob.payload_id.signals`), fit by weighted least squares with
+Both filter q̇ and τ alike (`ndob.identify.payload.signals`), fit by weighted least squares with
 standard errors, refuse a log that cannot see some parameters (naming them), and keep the
-estimate physically consistent (pseudo-inertia ⪰ 0, mass bounds; `ndob.payload_id.fit`).
+estimate physically consistent (pseudo-inertia ⪰ 0, mass bounds; `ndob.identify.payload.fit`).
 The result applies to the model with `apply_payload(model, estimate)`, a new
 `PinocchioModel` that every path of ndob runs; `estimate.point_mass()` gives the
 (mass, offset) that `ndob.models.with_payload` takes, for a load whose rotational inertia
@@ -29,16 +29,16 @@ from typing import Any
 import numpy as np
 
 from ndob.errors import ConfigError, ModelError, ShapeError
-from ndob.payload_id.estimate import PayloadEstimate, apply_payload
-from ndob.payload_id.fit import NotIdentifiable, fit_load
-from ndob.payload_id.regressor import (
+from ndob.identify.payload.estimate import PayloadEstimate, apply_payload
+from ndob.identify.payload.fit import NotIdentifiable, fit_load
+from ndob.identify.payload.regressor import (
     NUISANCE,
     PARAMETERS,
     known_torque,
     load_regressor,
     nuisance_columns,
 )
-from ndob.payload_id.signals import Signals, prepare
+from ndob.identify.payload.signals import Signals, prepare
 
 __all__ = [
     "PARAMETERS",

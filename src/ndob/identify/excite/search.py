@@ -1,7 +1,7 @@
 """The search for an excitation: `run_design`, and its result `ExcitationResult`.
 
 The maths (criterion, constraints, the smooth continuation and its gradient) is in
-`ndob.excitation.design`; this module draws the starts, runs the stages and measures the
+`ndob.identify.excite.design`; this module draws the starts, runs the stages and measures the
 result.
 """
 
@@ -17,9 +17,9 @@ from scipy.optimize import minimize
 
 from ndob._validate import FloatArray
 from ndob.errors import ConfigError
-from ndob.excitation.design import PEAK_GRID, SCHEDULE, Problem, basis, coefficients
-from ndob.excitation.limits import Limits
-from ndob.excitation.regressor import (
+from ndob.identify.excite.design import PEAK_GRID, SCHEDULE, Problem, basis, coefficients
+from ndob.identify.excite.limits import Limits
+from ndob.identify.excite.regressor import (
     BASE_STATES,
     BASE_TOLERANCE,
     Regressor,
@@ -65,7 +65,7 @@ class ExcitationResult:
 
 
 def _problem(model: Any, limits: Limits, offset: FloatArray, settings: dict[str, Any]) -> Problem:
-    from ndob.excitation.regressor import pinocchio_of
+    from ndob.identify.excite.regressor import pinocchio_of
 
     harmonics = settings["harmonics"]
     reg = Regressor(pinocchio_of(model), settings["joint_terms"])

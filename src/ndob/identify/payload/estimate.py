@@ -24,7 +24,7 @@ class PayloadEstimate:
 
     - `parameters`: π, physically consistent (pseudo-inertia ⪰ 0, within the mass bounds);
       `least_squares`: the weighted least-squares π before the constraints; `constrained`:
-      whether they changed it; `standard_errors`: of the least-squares π (`ndob.payload_id.fit`);
+      whether they changed it; `standard_errors`: of the least-squares π (`ndob.identify.payload.fit`);
     - `nuisance`: fitted per-joint terms by name; `residual_rms`: per joint, N·m;
     - `condition_number`: of the weighted regressor with unit columns;
     - `method`: "model" (one log and the unloaded model) or "difference" (two logs);

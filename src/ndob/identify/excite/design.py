@@ -1,5 +1,5 @@
 """Optimal excitation, the maths: Fourier coefficients that minimise the base regressor's
-condition number (the search that runs it is `ndob.excitation.search`).
+condition number (the search that runs it is `ndob.identify.excite.search`).
 
 The trajectory of joint j is a finite Fourier series of N harmonics of ω_f = 2π f_f
 (Swevers, Ganseman, Tükel, De Schutter, Van Brussel, "Optimal robot excitation and
@@ -11,7 +11,7 @@ identification", IEEE T-RA 13(5), 1997; the `fourier` reference kind of ndob):
 
 **Criterion** (Gautier & Khalil, "Exciting trajectories for the identification of base
 inertial parameters of robots", IJRR 11(4), 1992): cond(W) = σ_max / σ_min of the base
-regressor W (`ndob.excitation.regressor`) stacked over `samples_per_period` instants of one
+regressor W (`ndob.identify.excite.regressor`) stacked over `samples_per_period` instants of one
 period, at t_k = (k + ½) T / K (t = 0 is at rest, where the Coulomb column sgn(q̇) is
 undefined). The relative error of a least-squares estimate is bounded by cond(W) times the
 relative error of the torques, so a smaller cond(W) is a better log.
@@ -54,8 +54,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ndob._validate import FloatArray
-from ndob.excitation.limits import Limits
-from ndob.excitation.regressor import Regressor
+from ndob.identify.excite.limits import Limits
+from ndob.identify.excite.regressor import Regressor
 
 #: Grid points per period and harmonic on which the peaks are found (module docs).
 PEAK_GRID = 64

@@ -15,7 +15,7 @@ sample gives v_F, a_F (`frameBodyRegressor` reads them from its data) and, with 
 call, the unloaded model's torque M q̈ + C q̇ + G.
 
 Per-joint nuisance terms (viscous, Coulomb, offset), fitted beside the load when the
-unloaded model's friction is not known, are the columns of `ndob.excitation.regressor`.
+unloaded model's friction is not known, are the columns of `ndob.identify.excite.regressor`.
 """
 
 from __future__ import annotations

@@ -86,7 +86,7 @@ def joint_limits(
     velocity: ArrayLike | None = None,
 ) -> Limits:
     """The `Limits` of `model` (a `PinocchioModel`): the file's where not given (module docs)."""
-    from ndob.excitation.regressor import pinocchio_of
+    from ndob.identify.excite.regressor import pinocchio_of
 
     pm = pinocchio_of(model)
     n = int(pm.nv)
