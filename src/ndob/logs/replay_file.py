@@ -84,7 +84,7 @@ def _friction(where: str, options: Mapping[str, Any], base: Path) -> Any:
 
     table = read_friction(base / str(options["friction"]))
     form = options.get("friction_form")
-    if form not in table.tables:
+    if not isinstance(form, str) or form not in table.tables:
         raise ConfigError(
             f"{where}: friction_form must name one of the table's forms "
             f"({', '.join(table.tables)}), got {form!r}"
