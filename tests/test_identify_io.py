@@ -171,5 +171,5 @@ def test_friction_table_refuses_unknown_and_bad_keys(tmp_path):
     with pytest.raises(ConfigError, match="does not exist|cannot read"):
         read_friction(tmp_path / "absent.toml")
     (tmp_path / "bad.toml").write_bytes(b"[identified\n")
-    with pytest.raises(ConfigError, match="not a valid UTF-8 TOML"):
+    with pytest.raises(ConfigError, match="not valid TOML"):
         read_friction(tmp_path / "bad.toml")

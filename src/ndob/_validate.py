@@ -188,3 +188,18 @@ def read_text(file: Path, what: str, suffix: str) -> str:
         raise ConfigError(f"{shown}: not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
     except OSError as exc:
         raise ConfigError(f"cannot read {what} {shown!r}: {exc.strerror}") from None
+
+
+def read_toml(file: Path, what: str) -> dict[str, Any]:
+    """A TOML file's tables (every ndob input file: scenarios, log mappings, replay,
+    identify and excitation files, friction tables), read by `read_text`; text that is not
+    TOML, or nests too deeply for the parser, is a `ConfigError` naming the file."""
+    import tomllib
+
+    text = read_text(file, what, ".toml")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{file}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"{file}: lists or tables are nested too deeply to read") from None

@@ -217,14 +217,8 @@ def parse_identify(raw: dict[str, Any], source: Path) -> IdentifyFile:
 
 def load_identify_file(path: str | Path) -> IdentifyFile:
     """Read and check an identify file (module docs)."""
-    import tomllib
-
-    from ndob._validate import read_text
+    from ndob._validate import read_toml
 
     file = Path(path)
-    text = read_text(file, "identify file", ".toml")
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file}: not valid TOML: {exc}") from None
+    raw = read_toml(file, "identify file")
     return parse_identify(raw, file)

@@ -35,7 +35,6 @@ Only the forms that were fitted are present. Unknown sections and keys are refus
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from ndob._validate import read_toml
 from ndob.errors import ConfigError
 from ndob.identify.friction import FORM_PARAMETERS, FORMS, evaluate
 from ndob.identify.parameters import FloatArray
@@ -218,12 +218,7 @@ def parse_friction(doc: Mapping[str, Any], where: str) -> FrictionFile:
 def read_friction(path: str | Path) -> FrictionFile:
     """Read and check a `friction.toml`."""
     file = Path(path)
-    try:
-        doc = tomllib.loads(file.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"cannot read the friction table {str(file)!r}: {exc.strerror}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{file}: not a valid UTF-8 TOML file: {exc}") from None
+    doc = read_toml(file, "friction table")
     return parse_friction(doc, str(file))
 
 

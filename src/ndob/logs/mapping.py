@@ -30,12 +30,11 @@ an error naming it and the file. `read_mapping(path)` returns a `LogSpec`.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ndob._validate import read_text
+from ndob._validate import read_toml
 from ndob.errors import ConfigError
 from ndob.scenario.fields import (
     REQUIRED,
@@ -278,11 +277,5 @@ def _check_widths(
 def read_mapping(path: str | Path) -> LogSpec:
     """Read and validate a mapping file; errors name the file and the key."""
     file = Path(path)
-    text_ = read_text(file, "log mapping", ".toml")
-    try:
-        raw = tomllib.loads(text_)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file}: not valid TOML ({exc})") from None
-    except RecursionError:
-        raise ConfigError(f"{file}: lists or tables are nested too deeply to read") from None
+    raw = read_toml(file, "log mapping")
     return parse_mapping(raw, str(file), file.resolve().parent)

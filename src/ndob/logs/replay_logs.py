@@ -23,7 +23,6 @@ Paths are relative to the replay file. Mappings and data sets are read by their 
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -204,9 +203,7 @@ def _npz(section: Mapping[str, Any], base: Path, where: str) -> RobotLog:
 
 
 def read_toml(file: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(file.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"cannot read the replay file {str(file)!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file}: not valid TOML: {exc}") from None
+    """A replay file's tables (`ndob._validate.read_toml`)."""
+    from ndob._validate import read_toml as read
+
+    return read(file, "replay file")

@@ -9,11 +9,10 @@ symmetric positive definite, files a model refers to) is checked when a case is 
 from __future__ import annotations
 
 import copy
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from ndob._validate import read_text
+from ndob._validate import read_toml
 from ndob.errors import ConfigError
 from ndob.io.files import check_name
 from ndob.scenario import schema
@@ -246,13 +245,7 @@ def load_scenario(path: str | Path, registry: Any = None) -> dict[str, Any]:
     `registry`: the kinds the file may use (default: ndob's and the plugins').
     """
     file = Path(path)
-    text = read_text(file, "scenario file", ".toml")
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file}: not valid TOML ({exc})") from exc
-    except RecursionError:
-        raise ConfigError(f"{file}: lists or tables are nested too deeply to read") from None
+    raw = read_toml(file, "scenario file")
     scenario = validate(raw, str(file), registry)
     scenario["base_dir"] = str(file.resolve().parent)
     return scenario

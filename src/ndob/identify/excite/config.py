@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ndob._validate import read_text
+from ndob._validate import read_toml
 from ndob.errors import ConfigError
 from ndob.identify.excite import DEFAULTS
 from ndob.scenario.fields import (
@@ -124,14 +124,9 @@ def _model(where: str, name: str, base: Path) -> Any:
 
 def load_excite_file(path: str | Path) -> ExciteFile:
     """Parse and check an excitation file (module docs); the robot is loaded."""
-    import tomllib
-
     file = Path(path)
     where = str(file)
-    try:
-        raw = tomllib.loads(read_text(file, "excitation file", ".toml"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{where}: not valid TOML: {exc}") from None
+    raw = read_toml(file, "excitation file")
     refuse_unknown(where, raw, [*FIELDS, *SPECIAL])
     values = fill(where, {k: v for k, v in raw.items() if k not in SPECIAL}, FIELDS)
     arguments = {k: v for k, v in values.items() if k != "model"}
