@@ -121,11 +121,7 @@ class LoopSpec:
 
     def compiled_reason(self) -> str | None:
         """Why this loop cannot be compiled (a component says so), or None."""
-        for slot in self.slots:
-            why = type(slot.component).compiled_reason
-            if why is not None:
-                return f"{slot.role} {type(slot.component).__name__}: {why}"
-        return None
+        return compiled_reason(self.slots)
 
 
 def same_model(a: Any, b: Any) -> bool:
@@ -406,3 +402,13 @@ def initial_state(
         else as_vector(initial_velocity, n, "initial velocity")
     )
     return q, dq
+
+
+def compiled_reason(slots: Sequence[Slot]) -> str | None:
+    """Why a structure of these slots cannot be compiled (the first component that says
+    so, by its `compiled_reason`), or None: the closed loop's and the replay's rule."""
+    for slot in slots:
+        why = type(slot.component).compiled_reason
+        if why is not None:
+            return f"{slot.role} {type(slot.component).__name__}: {why}"
+    return None

@@ -17,7 +17,7 @@ import numpy as np
 from ndob.contracts import Model, Observer, SensorStage
 from ndob.engine import layout as L
 from ndob.engine.adapters import as_model
-from ndob.engine.spec import Slot, _Arrays
+from ndob.engine.spec import Slot, _Arrays, compiled_reason
 from ndob.errors import ConfigError
 
 
@@ -46,11 +46,7 @@ class ReplaySpec:
     workspace: int
 
     def compiled_reason(self) -> str | None:
-        for slot in self.slots:
-            why = type(slot.component).compiled_reason
-            if why is not None:
-                return f"{slot.role} {type(slot.component).__name__}: {why}"
-        return None
+        return compiled_reason(self.slots)
 
     def work(self) -> np.ndarray:
         """A zeroed workspace of the right size (at least one float)."""

@@ -38,7 +38,8 @@ from ndob.identify.payload.regressor import (
     load_regressor,
     nuisance_columns,
 )
-from ndob.identify.payload.signals import Signals, prepare
+from ndob.identify.payload.signals import prepare
+from ndob.identify.signals import Signals
 
 __all__ = [
     "PARAMETERS",
@@ -130,7 +131,7 @@ def _estimate(
         condition_number=fit.condition_number,
         constrained=fit.constrained,
         min_pseudo_inertia_eigenvalue=fit.min_pseudo_inertia_eigenvalue,
-        filter_cutoff=sig.cutoff,
+        filter_cutoff=sig.info["cutoff"],
         samples=int(sig.time.size),
     )
 

@@ -11,25 +11,12 @@ one sample is dropped at each end.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ndob._validate import FloatArray
 from ndob.errors import ConfigError
-
-
-@dataclass(frozen=True)
-class Signals:
-    """What the fit reads: (K,) times and (K, n) q, q̇, q̈, τ; `cutoff` None: unfiltered."""
-
-    time: FloatArray
-    q: FloatArray
-    dq: FloatArray
-    ddq: FloatArray
-    tau: FloatArray
-    cutoff: float | None
+from ndob.identify.signals import Signals
 
 
 def _cutoff(cutoff: object) -> float | None:
@@ -41,17 +28,17 @@ def _cutoff(cutoff: object) -> float | None:
 
 
 def prepare(log: Any, cutoff: float | None) -> Signals:
-    """The fit's signals of a `RobotLog` (module docs)."""
+    """The fit's signals of a `RobotLog` (module docs): `ndob.identify`'s `Signals`, with
+    the cutoff used (None: unfiltered) in `info["cutoff"]`."""
     from ndob.identify.filtering import FilterSpec
     from ndob.identify.filtering import prepare as filtered
 
     fc = _cutoff(cutoff)
     if fc is not None:
         try:
-            sig = filtered(log, FilterSpec(fc))
+            return filtered(log, FilterSpec(fc))  # its info["cutoff"] is fc
         except ConfigError as exc:
             raise ConfigError(f"filter_cutoff = {cutoff!r}: {exc}") from None
-        return Signals(sig.time, sig.q, sig.dq, sig.ddq, sig.tau, fc)
     t = np.asarray(log.time, dtype=np.float64)
     if t.size < 5:
         raise ConfigError(
@@ -62,4 +49,5 @@ def prepare(log: Any, cutoff: float | None) -> Signals:
     ddq = np.gradient(dq, t, axis=0)
     keep = slice(1, t.size - 1)
     tau = np.asarray(log.tau, dtype=np.float64)
-    return Signals(t[keep], q[keep], dq[keep], ddq[keep], tau[keep], None)
+    info = {"cutoff": None, "filter": "none (filter_cutoff = None)"}
+    return Signals(t[keep], q[keep], dq[keep], ddq[keep], tau[keep], log.joint_names, info)
