@@ -197,6 +197,59 @@ def test_composed_module_is_written_once_and_loaded_by_the_next_process(tmp_path
     assert list(second["stats"].values()) == [[1, 0]]  # loaded from numba's cache
 
 
+_KARNOPP_RUN = """
+import json, sys
+from numba import njit
+for k in range({shift}):  # compile other functions first: numba's name counter moves on
+    njit(lambda x, k=k: x + k)(1.0)
+from ndob import simulate
+from ndob.disturbances import KarnoppFriction
+from ndob.models.planar import planar2r
+from ndob.controllers import ComputedTorque, DisturbanceCompensated
+from ndob.observers import MomentumObserver
+from ndob.references import Sinusoid
+from ndob.simulation import RigidBodyPlant, SimulationSettings
+arm = planar2r()
+plant = RigidBodyPlant(arm, KarnoppFriction((0.1,), (0.2,), (0.01,), (0.05,)), step=1e-3)
+ctrl = DisturbanceCompensated(ComputedTorque.create(arm, 30.0, 8.0),
+                              MomentumObserver.create(arm, [6.0, 9.0]))
+result = simulate(plant, ctrl, Sinusoid.create([0.4, 0.3], [0.8, 1.2]),
+                  SimulationSettings(duration=0.2))
+print(json.dumps({{"path": result.metadata["path"], "q": result.q.tolist()}}))
+"""
+
+
+def test_a_loop_calling_a_large_kernel_runs_when_the_kernel_was_compiled_elsewhere(
+    tmp_path,
+) -> None:  # type: ignore[no-untyped-def]
+    """The loop calls Karnopp's hold kernel by a name of ndob's (`jit.called`), so its
+    cached code still finds the kernel after another process compiled the kernel again,
+    under another numba-mangled name (the loop used to call address 0: a segfault)."""
+    env = {
+        **os.environ,
+        "NDOB_KERNEL_DIR": str(tmp_path / "kernels"),
+        "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+        "NDOB_QUIET": "1",
+    }
+
+    def run(shift: int) -> dict:  # type: ignore[type-arg]
+        script = _KARNOPP_RUN.format(shift=shift)
+        out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)  # fmt: skip
+        assert out.returncode == 0, out.stderr[-2000:]
+        return json.loads(out.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
+
+    first = run(0)
+    assert first["path"] == "compiled"
+    assert list((tmp_path / "kernels").glob("ndob_loop_*.py.calls"))
+    # the kernel's own cache gone: the next process compiles it anew, the loop it loads
+    removed = [p for p in (tmp_path / "numba").rglob("*karnopp_hold*") if p.is_file()]
+    assert removed
+    for path in removed:
+        path.unlink()
+    second = run(7)
+    assert second == first
+
+
 def test_compile_ahead_compiles_structures_side_by_side_for_the_cache(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """Two structures: one compiled in this process, one in a child; every later process
     loads both from the cache and starts no child (the marks say they are compiled)."""
@@ -224,7 +277,7 @@ def test_the_composed_source_only_calls_kernels() -> None:
     for line in body:
         assert (
             line.startswith("k")
-            or line in ("out[j] = 0.0", "pass", "SO[r, j] = SL[r, j]")
+            or line in ("out[j] = 0.0", "pass", "SO[r, j] = SL[r, j]", "F, I, W = P")
             or line.startswith("return (")
         ), line
 

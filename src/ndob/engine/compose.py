@@ -94,8 +94,26 @@ def _slice(index: int) -> str:
 
 
 def _views(index: int) -> str:
-    """Slot `index`'s (f, i, w), taken once per run by `slot_views`, as source."""
-    return f"P[{index}][0], P[{index}][1], P[{index}][2]"
+    """Slot `index`'s f, i, w as source: slices of the loop's arrays (F, I, W) = P, which
+    every role function unpacks first (`_function`). Taking them at each call costs a few
+    loads from I, which LLVM hoists; passing the loop a tuple of every slot's views instead
+    made each role call pass 21 numbers a slot, and typing and lowering them was a fifth of
+    a composed loop's compile time."""
+    return _slice(index)[1:-1]
+
+
+def _function(out: list[str], header: str, body: list[str]) -> None:
+    """Append role function `header` with `body` (its lines) to `out`; a body that takes
+    the slots' views unpacks P = (F, I, W) first."""
+    out.extend(["", "@inline_kernel", f"def {header}:  # type: ignore[no-untyped-def]"])
+    if any(("F[" in line or "W[" in line or "I[" in line) for line in body):
+        out.append("    F, I, W = P")
+    out.extend(body or ["    pass"])
+    out.append("")
+
+
+#: `slot_views(F, I, W)`, the P that the skeletons pass to every role function.
+_SLOT_VIEWS = ("slot_views(F, I, W)", ["    return (F, I, W)"])
 
 
 def _state(index: int, array: str) -> str:
@@ -191,12 +209,9 @@ def prelude(structure: Structure) -> str:
     ]
 
     def function(header: str, body: list[str]) -> None:
-        out.extend(["", "@inline_kernel", f"def {header}:  # type: ignore[no-untyped-def]"])
-        out.extend(body or ["    pass"])
-        out.append("")
+        _function(out, header, body)
 
-    slices = ", ".join(_slice(k) for k in range(len(roles)))
-    function("slot_views(F, I, W)", [f"    return ({slices},)"])
+    function(*_SLOT_VIEWS)
     body: list[str] = []
     _model_block(body, index["law_model"], structure.law_needs, "SL", "ML")
     if not structure.shared_model:
@@ -231,7 +246,7 @@ def prelude(structure: Structure) -> str:
         else:
             body.append(f"    {_alias(k, 'evaluate')}({_views(k)}, t, q, dq, {z}, w)")
             body.append(
-                f"    {_alias(pm, 'add_frame_wrench')}({_views(pm)}, q, P[{k}][1][0], w, out)"
+                f"    {_alias(pm, 'add_frame_wrench')}({_views(pm)}, q, I[I[{L.HEADER + L.DESCRIPTOR * k + L.D_I}]], w, out)"
             )
     function("disturbance(P, I, t, q, dq, z, out, w)", body)
     body = [
@@ -283,12 +298,9 @@ def replay_prelude(structure: Any) -> str:
     ]
 
     def function(header: str, body: list[str]) -> None:
-        out.extend(["", "@inline_kernel", f"def {header}:  # type: ignore[no-untyped-def]"])
-        out.extend(body or ["    pass"])
-        out.append("")
+        _function(out, header, body)
 
-    slices = ", ".join(_slice(k) for k in range(len(roles)))
-    function("slot_views(F, I, W)", [f"    return ({slices},)"])
+    function(*_SLOT_VIEWS)
     body: list[str] = []
     _model_block(body, index["obs_model"], structure.obs_needs, "S", "MS")
     function("observer_samples(P, S, MS)", body)
@@ -345,12 +357,20 @@ def source(spec: Composable, compiled: bool, skeleton: Skeleton = CLOSED_LOOP) -
         lines.append("from numba import njit, prange")
         lines.append("from ndob.engine.jit import borrow, local_array, local_array3, local_ints")
         lines.append("from ndob.engine.jit import loop_kernel as kernel")
-        lines.append("from ndob.engine.jit import kernel as inline_kernel")
+        lines.append("from ndob.engine.jit import inner_kernel as inline_kernel")
+        lines.append("from ndob.engine.jit import inner_loop_kernel as internal_kernel")
         lines.append("from numba import njit")
         lines.append("parallel_kernel = njit(cache=True, error_model='numpy', parallel=True)")
+        lines.append("from ndob.engine.jit import called")
+        lines.append("CALLS = __file__ + '.calls'  # the large kernels called (jit.called)")
         for k, name, fn in _kernel_fields(spec):
             module, qualname = _importable(fn, spec.slots[k].component)
-            lines.append(f"from {module} import {qualname} as {_alias(k, name)}")
+            alias = _alias(k, name)
+            if getattr(fn, "ndob_called", False):
+                lines.append(f"from {module} import {qualname} as _{alias}")
+                lines.append(f"{alias} = called(_{alias}, CALLS)")
+            else:
+                lines.append(f"from {module} import {qualname} as {alias}")
     lines.append(skeleton.prelude(spec.structure))
     lines.append(f"# ---- the skeleton (ndob/engine/{skeleton.path.name}) ----")
     text = skeleton.path.read_text()
@@ -475,6 +495,9 @@ def load_file(path: Path) -> ModuleType:
         module = importlib.util.module_from_spec(spec_)
         sys.modules[name] = module
         spec_.loader.exec_module(module)
+        from ndob.engine.jit import preload_calls
+
+        preload_calls(module)  # before numba may load the module's cached code
         _LOADED[name] = module
         return module
 
@@ -495,6 +518,7 @@ def interpreted(
     namespace: dict[str, Any] = {
         "kernel": lambda f: f,
         "inline_kernel": lambda f: f,
+        "internal_kernel": lambda f: f,
         "parallel_kernel": lambda f: f,
         "prange": range,
         "borrow": host_borrow,

@@ -18,7 +18,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from ndob.engine import compose
+from ndob.engine import compose, precompile
 from ndob.engine import layout as L
 from ndob.engine.spec import LoopSpec
 from ndob.errors import ConfigError
@@ -56,6 +56,7 @@ def run_single(spec: LoopSpec, how: str = "compiled", record: bool = True) -> Ru
     """Run one loop (see module docs)."""
     if how == "compiled":
         module = compose.compiled(spec)
+        precompile.ensure_compiled(spec, module, "run_loop")
         run, size = module.run_loop, module.buffer_size
     elif how == "interpreted":
         namespace = compose.interpreted(spec)
@@ -125,6 +126,7 @@ def run_batch(specs: Sequence[LoopSpec], threads: int | None = None) -> BatchOut
     try:
         for members in groups.values():
             module = compose.compiled(specs[members[0]])
+            precompile.ensure_compiled(specs[members[0]], module, "run_many")
             nr = int(specs[members[0]].ints[L.H_NR])
             per_sample = (first.steps + 1) * max(nr, 1) * 8
             chunk = max(1, RANDOM_CHUNK_BYTES // per_sample) if nr else len(members)

@@ -127,7 +127,7 @@ def plant_hold(P, I, V, t, q, dq, z, force, dist, M):  # type: ignore[no-untyped
             force[j] = accel[j]
 
 
-@kernel
+@internal_kernel
 def _bisect(F, lo, count, value, right):  # type: ignore[no-untyped-def]
     """Index of `value` in the sorted F[lo:lo+count] (bisect_right if `right`)."""
     a, b = 0, count
@@ -261,7 +261,7 @@ def finish_instant(F, I, P, B, S, k, X, XO):  # type: ignore[no-untyped-def]
     return OK, 0, 0.0
 
 
-@kernel
+@internal_kernel
 def scan_plateaus(F, I, P, count, starts, ends, counts, store, record, available, REF):  # type: ignore[no-untyped-def]
     """counts[j] ← the steady-state windows of joint j in the first `count` instants.
 
@@ -308,7 +308,7 @@ def scan_plateaus(F, I, P, count, starts, ends, counts, store, record, available
                 prev[j] = REF[0, j]
 
 
-@kernel
+@internal_kernel
 def _windows(F, I, P, count, record, available, REF):  # type: ignore[no-untyped-def]
     # Windows come from disjoint stretches of at least H_MIN_STRETCH instants, so a joint
     # has at most count // H_MIN_STRETCH + 1 of them.
@@ -321,7 +321,7 @@ def _windows(F, I, P, count, record, available, REF):  # type: ignore[no-untyped
     return starts, ends, counts
 
 
-@kernel
+@internal_kernel
 def _carve(buf, n, nz, nxo, nxs):  # type: ignore[no-untyped-def]
     """The run's arrays, as views of one caller-owned buffer (see `buffer_size`)."""
     m = 2 * n + nz
