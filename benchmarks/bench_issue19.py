@@ -2,15 +2,16 @@
 and the SCARA single-run rows also for the loop written by hand (`handwritten_scara.py`).
 
     python benchmarks/bench_issue19.py [--baseline REV] [--quick] [--only ROW ...]
-                                       [--processes N]
+                                       [--processes N] [--cold-runs N]
+    make bench BENCH="issue19 -- --quick"      # the same through benchmarks/run.py
 
 The baseline (default 16dbc0e, the commit issue 19's figures were measured on) is checked
 out with `git worktree add` into a temporary folder and run from its own sources
 (`PYTHONPATH=<worktree>/src`) with this interpreter and its packages. Each side runs in
 child processes with its own kernel folder (`NDOB_KERNEL_DIR`) and numba cache folder
 (`NUMBA_CACHE_DIR`), so neither reuses what the other compiled; `NUMBA_NUM_THREADS=2`.
-Each row prints both figures, new / baseline (below 1 is faster; for the MuJoCo row,
-a ratio of ratios, above 1 is better), for the SCARA rows the hand-written loop's figure and
+Each row prints both figures, new / baseline (below 1 is faster; for the MuJoCo row a
+ratio of ratios, above 1 is better), for the SCARA rows the hand-written loop's figure and
 new / hand-written, and issue 19's target. Rows (`--only` names; issue 19's figure before
 the work in brackets):
 
@@ -22,17 +23,18 @@ the work in brackets):
   observer, friction, a payload; 0.01 s simulated) in a fresh process with empty caches,
   minus the same call again [69 s, machine busy; ≤ 15 s]. Unless `--quick`, also with the
   component kernels' numba caches warm and the composed loop cold;
-- `compare`: `ndob compare scenarios/compare_scara.toml` (each side's own file), empty
-  caches [341 s; ≤ 90 s]. `--quick` shrinks it to two observers (none, paper), one seed and
-  no trade-off curve (fewer structures to compile; marked in the row);
+- `compare`: `ndob compare scenarios/compare_scara.toml` (each side's own file) in empty
+  caches [341 s; ≤ 90 s]; skipped by `--quick` unless `--only` names it (a cut-down file
+  still takes minutes per side, and would measure something else);
 - `warm-reproduce`: `ndob reproduce` with every cache filled, best of 3 [3.35 s; ≤ 2 s];
 - `scara-1ms`, `scara-0.25ms`: one 10 s run of the paper's SCARA loop (computed torque,
   the paper observer, Stribeck friction, the 10 N → 5 N payload) at that plant step, warm:
   the whole `ndob.simulate` call, best of 10 in each of `--processes` processes per side
-  (alternating), the best kept [8.4 ms; ≤ 5.5 ms] and [19.0 ms; ≤ 16 ms]. The
-  hand-written loop (4.9 ms and 14.8 ms in the issue) is timed alike, its whole call
-  (allocating the record included). The note gives the new side's packing and compiled-loop
-  times (`ndob.engine` internals, when present);
+  (alternating; 5, or 2 with `--quick`), the best kept [8.4 ms; ≤ 5.5 ms] and [19.0 ms;
+  ≤ 16 ms]. The hand-written loop (4.9 ms and 14.8 ms in the issue) is timed alike, its
+  whole call (allocating the record included). The note gives the new side's packing and
+  compiled-loop times (`ndob.engine` internals, when present), timed interleaved with the
+  whole call;
 - `montecarlo`: 10 000 samples of the paper's loop, 10 s at 1 ms plant step, friction scaled
   by U(0.5, 1.5) and payload weights U(5, 15) N then U(2.5, 7.5) N (`bench_engine.py`'s
   batch), through `ndob.simulate_batch` on 2 threads, building the loops included
@@ -40,10 +42,15 @@ the work in brackets):
 - `mujoco`: the same loop with MuJoCo stepping the SCARA (`MujocoPlant`, the bundled MJCF,
   RK4, friction applied by ndob; the loop in Python, the controller's compiled role
   functions called from it) against `RigidBodyPlant` on the compiled path, 10 s at
-  0.25 ms: MuJoCo's time / ndob's, on each side [74×; ≥ 100×].
+  0.25 ms, both whole `simulate` calls in one process: MuJoCo's time / ndob's, on each
+  side [74×; ≥ 100×].
 
-`make test`'s fresh-clone row of the issue is not timed here. The whole run takes about half
-an hour on 2 cores (the cold `compare` about 6 minutes per side); `--quick` about 8 minutes.
+Cold rows run once per side unless `--cold-runs N` (in turn, new then baseline, the least
+of each kept): on a machine that others are compiling on, one cold run of identical code
+can differ by half between the sides, so the header and the last line give the load
+average. `make test`'s fresh-clone row of the issue is not timed here. The whole run takes
+about 35 minutes on 2 cores (the cold `compare` about 6 minutes per side); `--quick`
+about 8.
 """
 
 from __future__ import annotations
@@ -51,7 +58,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -109,19 +115,24 @@ def _child_scara(plant_step: float, repeat: int) -> dict[str, Any]:
     plant, controller, reference = _paper_loop(plant_step)
     settings = SimulationSettings(duration=10.0)
     result = ndob.simulate(plant, controller, reference, settings)  # compile or load
-    out: dict[str, Any] = {
-        "seconds": _best(lambda: ndob.simulate(plant, controller, reference, settings), repeat),
-        "path": str(result.metadata.get("path")),
+    parts: dict[str, Callable[[], Any]] = {
+        "seconds": lambda: ndob.simulate(plant, controller, reference, settings)
     }
     try:  # the new engine's parts, when this side has them
         from ndob.engine.run import run_single
         from ndob.engine.spec import pack_loop
+
+        spec = pack_loop(plant, controller, reference, settings)
+        parts["pack"] = lambda: pack_loop(plant, controller, reference, settings)
+        parts["kernel"] = lambda: run_single(spec)
     except ImportError:
-        return out
-    spec = pack_loop(plant, controller, reference, settings)
-    out["pack"] = _best(lambda: pack_loop(plant, controller, reference, settings), repeat)
-    out["kernel"] = _best(lambda: run_single(spec), repeat)
-    return out
+        pass
+    # Interleaved, so that a burst of load on the machine hits every part alike.
+    best = dict.fromkeys(parts, float("inf"))
+    for _ in range(repeat):
+        for name, fn in parts.items():
+            best[name] = min(best[name], _best(fn, 1))
+    return {**best, "path": str(result.metadata.get("path"))}
 
 
 def _child_hand(plant_step: float, repeat: int) -> dict[str, Any]:
@@ -315,39 +326,34 @@ def _print(
     )
 
 
-def _compare_scenario(side: Side, quick: bool) -> tuple[Path, str]:
-    """The side's own compare_scara.toml, shrunk for `--quick` (and what was shrunk)."""
-    scenario = side.root / "scenarios" / "compare_scara.toml"
-    if not quick:
-        return scenario, ""
-    text = scenario.read_text(encoding="utf-8")
-    text, a = re.subn(r"^observers = \[.*\]$", 'observers = ["none", "paper"]', text, flags=re.M)
-    text, b = re.subn(r"^seeds = \d+$", "seeds = 1", text, flags=re.M)
-    text, c = re.subn(r"^tradeoff_bandwidths = .*$", "", text, flags=re.M)
-    shrunk = side.out("compare_scara").with_suffix(".toml")
-    shrunk.write_text(text, encoding="utf-8")
-    return shrunk, "quick: 2 observers, 1 seed, no trade-off" + (
-        "" if a and b and c else " (partly)"
-    )
-
-
 class Bench:
     def __init__(self, args: argparse.Namespace, sides: list[Side], hand: Side) -> None:
         self.args, self.sides, self.hand = args, sides, hand
         self.quick: bool = args.quick
 
-    def both(self, fn: Callable[[Side], float]) -> list[float | None]:
-        """fn on each side (new, then baseline); None for a missing baseline."""
-        values: list[float | None] = [fn(side) for side in self.sides]
-        return values + [None] * (2 - len(values))
+    def both(self, fn: Callable[[Side], float], runs: int = 1) -> list[float | None]:
+        """fn on each side, `runs` times in turn (new, baseline, new, ...), the least of each
+        side's; None for a missing baseline."""
+        values: list[float | None] = [None, None]
+        for _ in range(runs):
+            for k, side in enumerate(self.sides):
+                seconds = fn(side)
+                old = values[k]
+                values[k] = seconds if old is None else min(old, seconds)
+        return values
 
     def reproduce(self, names: set[str]) -> None:
         row = ROWS["cold-reproduce"]
-        cold = variant = [None, None]
+        runs = self.args.cold_runs
+        cold: list[float | None] = [None, None]
+        variant: list[float | None] = [None, None]
         if "cold-reproduce" in names:
-            for side in self.sides:
+
+            def first_run(side: Side) -> float:
                 side.clear()
-            cold = self.both(lambda s: s.command("reproduce", "--out", str(s.out("cold"))))
+                return side.command("reproduce", "--out", str(side.out("cold")))
+
+            cold = self.both(first_run, runs)
             if not self.quick:
 
                 def warm_kernels(side: Side) -> float:
@@ -356,7 +362,7 @@ class Bench:
                     side.kernels = filled
                     return seconds
 
-                variant = self.both(warm_kernels)
+                variant = self.both(warm_kernels, runs)
         warm: list[float | None] = [None, None]
         if "warm-reproduce" in names:
 
@@ -409,7 +415,7 @@ class Bench:
             side.clear()
             return float(side.task("panda_compile")["seconds"])
 
-        values = self.both(cold)
+        values = self.both(cold, self.args.cold_runs)
         _print(row.label, row, *values, note="empty caches; first simulate minus the second")
         if not self.quick:
 
@@ -417,22 +423,23 @@ class Bench:
                 side.fresh_kernels()
                 return float(side.task("panda_compile")["seconds"])
 
-            _print("  kernels' caches warm, loop cold", row, *self.both(warm_kernels))
+            values = self.both(warm_kernels, self.args.cold_runs)
+            _print("  kernels' caches warm, loop cold", row, *values, note="fresh kernel folder")
 
     def compare(self) -> None:
         row = ROWS["compare"]
-        notes = []
+        if self.quick and "compare" not in (self.args.only or ()):
+            _print(row.label, row, None, None, note="skipped with --quick (--only compare runs it)")
+            return
 
         def cold(side: Side) -> float:
-            scenario, note = _compare_scenario(side, self.quick)
-            notes.append(note)
+            scenario = side.root / "scenarios" / "compare_scara.toml"  # each side's own
             side.clear()
-            return side.command(
-                "compare", str(scenario), "--out", str(side.out("compare")), "--quiet"
-            )
+            out = str(side.out("compare"))
+            return side.command("compare", str(scenario), "--out", out, "--quiet")
 
-        values = self.both(cold)
-        _print(row.label, row, *values, note=notes[0] or "the bundled file, in full")
+        values = self.both(cold, self.args.cold_runs)
+        _print(row.label, row, *values, note="the bundled file, each side's own")
 
     def montecarlo(self) -> None:
         count = 1000 if self.quick else 10_000
@@ -461,6 +468,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="shrink the long rows")
     parser.add_argument("--only", nargs="+", choices=list(ROWS), help="rows to run")
     parser.add_argument("--processes", type=int, default=None, help="per side, SCARA rows (5)")
+    parser.add_argument(
+        "--cold-runs", type=int, default=1, help="runs of each cold row per side, in turn (1)"
+    )
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -486,8 +496,8 @@ def main() -> None:
             ).stdout.strip()
             print(
                 f"new: {ROOT} ({commit}), baseline: {args.baseline}, {THREADS} threads, "
-                f"{os.cpu_count()} cores, python {sys.version.split()[0]}"
-                + (", --quick" if args.quick else "")
+                f"{os.cpu_count()} cores, python {sys.version.split()[0]}, load average "
+                f"{os.getloadavg()[0]:.1f}" + (", --quick" if args.quick else "")
             )
             print(HEADER)
             steps = {
@@ -511,6 +521,9 @@ def main() -> None:
                     step()
                 except RuntimeError as exc:
                     print(f"{key}: failed: {exc}", flush=True)
+            print(
+                f"load average at the end {os.getloadavg()[0]:.1f} (a busy machine: rerun, or give --cold-runs 3)"
+            )
         finally:
             if old_root is not None:
                 subprocess.run(
