@@ -876,7 +876,7 @@ def test_the_compare_report_and_the_run_record_say_which_stages_ran() -> None:
     case's own stages; a run's metadata keeps only the fields its estimator reads."""
     from ndob.compare.design import parse_design
     from ndob.compare.report import stage_lines
-    from ndob.simulation.run import _stage_record
+    from ndob.simulation.record import _stage_record
 
     scenario = load_scenario(bundled_scenario("panda_realistic"))
     text = "\n".join(stage_lines(scenario, parse_design(scenario)))

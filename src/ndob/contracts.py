@@ -443,9 +443,78 @@ class Disturbance(_Kinded, ABC):
         return out
 
     def __add__(self, other: Disturbance) -> Any:
-        from ndob.disturbances.base import DisturbanceSum
-
         return DisturbanceSum((self, other))
+
+
+# A plant's disturbance is one term, a sum of terms, or none; they live here, beside the term's
+# contract, because `term + term` is part of it (`ndob.disturbances` exports them).
+
+
+@dataclass(frozen=True)
+class NoDisturbance:
+    """τ_d = 0."""
+
+    def torque(self, t: float, q: ArrayLike, dq: ArrayLike, plant: Any) -> FloatArray:
+        return np.zeros(plant.n_joints)
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        return ()
+
+    def terms(self) -> tuple[Disturbance, ...]:
+        return ()
+
+
+@dataclass(frozen=True)
+class DisturbanceSum:
+    """τ_d = Σ terms[i].torque(...), in order from 0; breakpoints are the union of the terms'."""
+
+    terms: tuple[Any, ...]
+
+    def __post_init__(self) -> None:
+        if isinstance(self.terms, Disturbance | DisturbanceSum | NoDisturbance) or not hasattr(
+            self.terms, "__iter__"
+        ):
+            raise ConfigError(f"DisturbanceSum needs a tuple of terms, got {self.terms!r:.80}")
+        flat: list[Disturbance] = []
+        for term in self.terms:
+            flat.extend(terms_of(term))
+        object.__setattr__(self, "terms", tuple(flat))
+
+    def torque(self, t: float, q: ArrayLike, dq: ArrayLike, plant: Any) -> FloatArray:
+        total = np.zeros(plant.n_joints)
+        for term in self.terms:
+            total += term.torque(t, q, dq, plant)
+        return total
+
+    def breakpoints(self, t_end: float) -> tuple[float, ...]:
+        times = {b for term in self.terms for b in term.breakpoints(t_end)}
+        return tuple(sorted(times))
+
+    def __add__(self, other: Any) -> DisturbanceSum:
+        return DisturbanceSum((self, other))
+
+
+def terms_of(disturbance: Any) -> tuple[Disturbance, ...]:
+    """The flat tuple of terms of a term, a sum or `NoDisturbance` (anything else refused)."""
+    if isinstance(disturbance, NoDisturbance):
+        return ()
+    if isinstance(disturbance, DisturbanceSum):
+        return tuple(disturbance.terms)
+    if isinstance(disturbance, Disturbance):
+        return (disturbance,)
+    raise ConfigError(
+        "a disturbance must be a term of ndob.disturbances (a subclass of "
+        "ndob.contracts.Disturbance), a DisturbanceSum or NoDisturbance, got "
+        f"{disturbance!r:.80}"
+    )
+
+
+class ReferenceSample(NamedTuple):
+    """q_d, q̇_d, q̈_d at one instant (what `Reference.evaluate` returns)."""
+
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
 
 
 class Reference(_Kinded, ABC):
@@ -467,10 +536,8 @@ class Reference(_Kinded, ABC):
     def _packed(self) -> Packed:
         return self.pack()
 
-    def evaluate(self, t: float) -> Any:
+    def evaluate(self, t: float) -> ReferenceSample:
         """(q_d, q̇_d, q̈_d) at t as a `ReferenceSample`."""
-        from ndob.references import ReferenceSample
-
         p = self._packed
         out = np.zeros((3, self.n_joints))
         self._kern().evaluate(p.floats, p.ints, _work(p.workspace), float(t), out)

@@ -14,25 +14,18 @@ wave or a step, q̇_d = q̈_d = 0 (NOTES.md §6).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob import reference_kernels as _k
-from ndob._validate import FloatArray, as_vector, numeric_array, real, require_positive
+from ndob._validate import as_vector, numeric_array, real, require_positive
 from ndob.contracts import Packed, Reference, ReferenceKernels
+from ndob.contracts import ReferenceSample as ReferenceSample  # defined with the contract
 from ndob.errors import ConfigError, ShapeError
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
-
-
-class ReferenceSample(NamedTuple):
-    """q_d, q̇_d, q̈_d at one instant."""
-
-    position: FloatArray
-    velocity: FloatArray
-    acceleration: FloatArray
+from ndob.kinds import BuildContext, Kind
 
 
 def _frozen(value: ArrayLike, n: int, name: str) -> tuple[float, ...]:

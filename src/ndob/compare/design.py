@@ -64,8 +64,8 @@ from typing import Any
 
 from ndob.analysis.collision import STATISTICS, Detector, schedule_onsets
 from ndob.errors import ConfigError, NdobError
+from ndob.fields import refuse_unknown
 from ndob.io.files import check_name
-from ndob.scenario.fields import refuse_unknown
 
 KEYS = {
     "observers",
@@ -249,8 +249,8 @@ def _numbers(where: str, key: str, value: Any, strict: bool) -> tuple[float, ...
 
 def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesign:
     """The `[compare]` design of a loaded scenario; every error names the file and key."""
+    from ndob.fields import fill
     from ndob.registry import default
-    from ndob.scenario.load import fill
 
     registry = registry or scenario.get("registry") or default()
     source = scenario.get("source", "<scenario>")
@@ -325,8 +325,8 @@ def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesig
         detection_window=window,
     )
     # The table's size is refused before `check_runs` lists the samples (issue 16, item 10);
-    # the estimate lives beside the table's schema in `compare.run`.
-    from ndob.compare.run import check_memory
+    # the estimate lives beside the table's schema in `compare.runs`.
+    from ndob.compare.runs import check_memory
 
     check_memory(design, f"{scenario.get('source', '<scenario>')} [compare]")
     check_runs(scenario, design, registry)
@@ -376,7 +376,7 @@ def _detection(raw: dict[str, Any], where: str) -> tuple[Detector | None, float]
 def _law_keys(
     scenario: dict[str, Any], kind: Any, given: Any, where: str
 ) -> tuple[tuple[str, Any], ...]:
-    from ndob.scenario.load import fill
+    from ndob.fields import fill
 
     if not isinstance(given, dict):
         raise ConfigError(f"{where} must be a table of the law's keys, got {given!r:.80}")
@@ -391,8 +391,8 @@ def _law_keys(
 def _case(
     scenario: dict[str, Any], name: str, spec: Any, where: str, registry: Any
 ) -> DisturbanceCase:
+    from ndob.fields import fill
     from ndob.scenario import schema
-    from ndob.scenario.load import fill
 
     check_name(name, f"{where}: case name")
     here = f"{where} cases.{name}"
@@ -504,10 +504,10 @@ def _built_methods(
     """Each law and observer of the design built for the controller's model, at [compare]
     bandwidth; a failure names the table of its keys."""
     from ndob.controllers import DisturbanceCompensated
-    from ndob.registry import BuildContext
+    from ndob.fields import fill
+    from ndob.kinds import BuildContext
     from ndob.scenario import schema
     from ndob.scenario.build import build_kind, build_model
-    from ndob.scenario.load import fill
 
     source = scenario.get("source", "<scenario>")
     model = build_model(
@@ -607,9 +607,9 @@ def _check_every_run(
     scenario: dict[str, Any], design: CompareDesign, laws: dict[str, Any], observers: Any
 ) -> None:
     """Each method on the first case, and each case with the first method, built as its
-    runs are (`ndob.compare.run.build_run`): what is left (the scenario's own sections as
+    runs are (`ndob.compare.runs.build_run`): what is left (the scenario's own sections as
     every run uses them) is refused here, not reported in each row."""
-    from ndob.compare.run import build_run
+    from ndob.compare.runs import build_run
 
     source = scenario.get("source", "<scenario>")
     firsts: dict[str, Sample] = {}

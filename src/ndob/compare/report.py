@@ -235,7 +235,7 @@ def observer_timing(
     scenario: dict[str, Any], design: CompareDesign, repeat: int = 5
 ) -> dict[str, Any]:
     """Loop time per control step per observer (first law, noise case or first case)."""
-    from ndob.compare.run import build_run
+    from ndob.compare.runs import build_run
     from ndob.simulation.run import simulate
 
     samples = design.samples()

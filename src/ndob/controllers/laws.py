@@ -11,12 +11,12 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, as_matrix, require_spd
 from ndob.contracts import ControlLaw, LawKernels, Model, Packed
 from ndob.controllers import kernels as _k
+from ndob.kinds import Kind
 from ndob.models.base import require_model
-from ndob.registry import Kind
-from ndob.scenario import fields as F
 
 
 def _gains(model: Any, kp: ArrayLike, kv: ArrayLike) -> tuple[Model, FloatArray, FloatArray]:

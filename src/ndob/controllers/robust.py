@@ -20,13 +20,13 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, as_matrix, as_vector, require_spd
 from ndob.contracts import ControlLaw, LawKernels, Model, Packed
 from ndob.controllers import robust_kernels as _k
 from ndob.errors import ConfigError, ShapeError
+from ndob.kinds import Kind
 from ndob.models.base import require_model
-from ndob.registry import Kind
-from ndob.scenario import fields as F
 
 
 def _spd_gain(value: Any, n: int, name: str) -> FloatArray:

@@ -27,14 +27,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, numeric_array, require_positive
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
 from ndob.disturbances.base import _Joints, per_joint
 from ndob.disturbances.growth import MAX_STEP_GROWTH, RK4_REAL_LIMIT, rk4_growth, verlet_growth
 from ndob.errors import ConfigError, ShapeError, UnstableSampledLoop
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
+from ndob.kinds import BuildContext, Kind
 
 #: NOTES.md §5 recommended defaults for the paper's SCARA (the paper's (19) where it has them).
 PAPER_COULOMB = (0.49, 0.31, 0.1, 0.1)

@@ -19,13 +19,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, numeric_array
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
 from ndob.disturbances.base import _Joints, per_joint
 from ndob.errors import ConfigError, ShapeError
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
+from ndob.kinds import BuildContext, Kind
 
 _FIELDS = ("amplitude", "steepness", "shift", "viscous")
 

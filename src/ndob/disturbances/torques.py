@@ -7,13 +7,13 @@ from typing import Any
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import finite_vector, real
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
 from ndob.disturbances.base import per_joint
 from ndob.errors import ConfigError
-from ndob.registry import Kind
-from ndob.scenario import fields as F
+from ndob.kinds import Kind
 
 
 def _same_length(name: str, **vectors: tuple[float, ...]) -> None:

@@ -14,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import FloatArray, numeric_array, real
 from ndob.contracts import Disturbance, DisturbanceKernels, Packed
 from ndob.disturbances import kernels as _k
 from ndob.errors import ConfigError, ShapeError
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
+from ndob.kinds import BuildContext, Kind
 
 
 def _numbers(values: object, name: str) -> tuple[float, ...]:

@@ -254,7 +254,7 @@ def pack_loop(
         raise ConfigError(f"unstable must be 'refuse' or 'run', got {unstable!r}")
     cache = _Memo(memo)
     from ndob.disturbances.base import terms_of
-    from ndob.engine.adapters import as_model
+    from ndob.models.base import as_model
     from ndob.sensing import stages_of
 
     law, observer = controller.law, controller.observer

@@ -45,16 +45,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ndob import fields as F
 from ndob.errors import ConfigError
+from ndob.fields import fill, refuse_unknown
 from ndob.identify.consistency import SOLVERS, ConsistencyOptions
 from ndob.identify.filtering import FilterSpec
 from ndob.identify.fit import RANK_POLICIES, IdentifyOptions
 from ndob.identify.friction import FORMS
 from ndob.identify.run import FIT_SIDES, Split
 from ndob.logs.log import RobotLog
-from ndob.scenario import fields as F
-from ndob.scenario.fields import refuse_unknown
-from ndob.scenario.load import fill
 
 SECTIONS = ("log", "model", "split", "filter", "identify", "friction", "consistency")
 REQUIRED = ("log", "split", "filter")
@@ -102,7 +101,7 @@ class IdentifyFile:
 
 
 def _fill(where: str, given: Any, spec: dict[str, F.Field]) -> dict[str, Any]:
-    """`fill`, with the two rules `ndob.scenario.fields` lacks: booleans and optional reals."""
+    """`fill`, with the two rules `ndob.fields` lacks: booleans and optional reals."""
     if not isinstance(given, dict):
         raise ConfigError(f"{where} must be a table, got {given!r:.80}")
     refuse_unknown(where, given, list(spec))

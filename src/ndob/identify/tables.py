@@ -44,9 +44,9 @@ import numpy as np
 
 from ndob._validate import read_toml
 from ndob.errors import ConfigError
+from ndob.fields import refuse_unknown
 from ndob.identify.friction import FORM_PARAMETERS, FORMS, evaluate
 from ndob.identify.parameters import FloatArray
-from ndob.scenario.fields import refuse_unknown
 
 _IDENTIFIED = ("prior_model", "urdf", "tool_frame", "joint_names", "gravity", "fitted")
 

@@ -24,7 +24,7 @@
     unit = "A"                    # N*m, or A with gains
     gains = [10.0, 10.7]          # N·m/A per joint: τ = K I
 
-Every key is checked with the rules of `ndob.scenario.fields`; an unknown key or section is
+Every key is checked with the rules of `ndob.fields`; an unknown key or section is
 an error naming it and the file. `read_mapping(path)` returns a `LogSpec`.
 """
 
@@ -36,17 +36,17 @@ from typing import Any
 
 from ndob._validate import read_toml
 from ndob.errors import ConfigError
-from ndob.scenario.fields import (
+from ndob.fields import (
     REQUIRED,
     Field,
     choice,
+    fill,
     names,
     nonnegative,
     reals,
     refuse_unknown,
     text,
 )
-from ndob.scenario.load import fill
 
 FORMATS = ("csv", "parquet", "npz")
 SIGNALS = ("q", "dq", "tau", "tau_commanded")

@@ -81,9 +81,9 @@ def build_observers(
 ) -> dict[str, Observer]:
     """name → Observer from instances, kind names (tuned at `bandwidth`), or kind names
     mapped to their keys ({"kalman": {"measurement": 1e-3}})."""
-    from ndob.registry import BuildContext, with_plugins
-    from ndob.scenario.load import fill
-    from ndob.scenario.schema import kind_spec
+    from ndob.fields import fill
+    from ndob.kinds import BuildContext, kind_spec
+    from ndob.registry import with_plugins
 
     if isinstance(observers, str):
         raise ConfigError("observers must be a mapping name → Observer or a list of kind names")

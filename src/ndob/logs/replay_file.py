@@ -36,6 +36,7 @@ from typing import Any
 
 from ndob.analysis.calibration import METHODS
 from ndob.errors import ConfigError
+from ndob.fields import choice, fill, names, nonnegative, positive
 from ndob.logs.log import RobotLog
 from ndob.logs.replay_detect import KEYS as DETECTION_KEYS
 from ndob.logs.replay_detect import DetectionSpec
@@ -47,8 +48,6 @@ from ndob.logs.replay_logs import (
     load_model,
     read_toml,
 )
-from ndob.scenario.fields import choice, names, nonnegative, positive
-from ndob.scenario.load import fill
 
 SECTIONS = {
     "log": LOG_KEYS,
@@ -97,7 +96,7 @@ def load_log_section(section: Mapping[str, Any], base: Path, where: str) -> Robo
     return load_log_table(section, base, f"{where} [log]", None)
 
 
-#: [detection]'s keys by the scenario files' rules (`ndob.scenario.fields`); `calibration`
+#: [detection]'s keys by the scenario files' rules (`ndob.fields`); `calibration`
 #: (a list of log tables) and `joints` are checked here.
 DETECTION_FIELDS = {
     "observers": names([]),

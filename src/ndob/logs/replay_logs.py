@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 from ndob.errors import ConfigError
+from ndob.fields import refuse_unknown
 from ndob.logs.log import RobotLog
-from ndob.scenario.fields import refuse_unknown
 
 DATASETS = ("panda_excitation", "ur10_ext_observer")
 WAYS = ("mapping", "dataset", "file")

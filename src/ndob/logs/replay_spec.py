@@ -16,9 +16,9 @@ import numpy as np
 
 from ndob.contracts import Model, Observer, SensorStage
 from ndob.engine import layout as L
-from ndob.engine.adapters import as_model
 from ndob.engine.spec import Slot, _Arrays, compiled_reason
 from ndob.errors import ConfigError
+from ndob.models.base import as_model
 
 
 @dataclass(frozen=True)

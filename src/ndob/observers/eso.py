@@ -26,14 +26,14 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import require_positive
 from ndob.contracts import BIAS, DQ, MASS, Model, Observer, ObserverKernels, Packed, Q
 from ndob.engine import linalg
 from ndob.engine.jit import kernel
 from ndob.errors import ConfigError, UnstableSampledLoop
+from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
 
 # f = (ω_o, β₁, β₂, β₃, form: 0.0 euler, 1.0 exact, 2.0 current);
 # state x = (q̂ (n), v̂ (n), f̂ (n)), and for "current" a pending-correction flag (1).

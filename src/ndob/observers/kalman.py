@@ -31,14 +31,14 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, as_vector, require_positive
 from ndob.contracts import Model, Observer, ObserverKernels, Packed
 from ndob.engine.jit import kernel
 from ndob.errors import ConfigError, ShapeError
+from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
 from ndob.observers.kernels import generalized_momentum, momentum_input
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
 
 # f = (q_p (n), q_d (n), r (n), P₀,pp (n), P₀,pd (n), P₀,dd (n));
 # state x = (p̂ (n), d̂ (n), P_pp (n), P_pd (n), P_dd (n)).

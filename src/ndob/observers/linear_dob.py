@@ -24,14 +24,14 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import FloatArray
 from ndob.contracts import BIAS, DQ, Model, Observer, ObserverKernels, Packed
 from ndob.engine.jit import kernel
 from ndob.errors import ConfigError, UnstableSampledLoop
+from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
 from ndob.observers.bandwidth import require_bandwidth
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
 
 # ---- kernels; f = (ω, 1.0 exact / 0.0 euler, J_n (n)), i = (order,) ----
 

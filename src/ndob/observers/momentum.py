@@ -24,14 +24,14 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, as_matrix, require_spd
 from ndob.contracts import Model, Observer, ObserverKernels, Packed
+from ndob.kinds import Kind
 from ndob.models.base import require_model
 from ndob.observers import kernels as _k
 from ndob.observers.bandwidth import require_bandwidth
 from ndob.observers.stability import refuse_first_order
-from ndob.registry import Kind
-from ndob.scenario import fields as F
 
 
 @dataclass(frozen=True, eq=False)

@@ -43,17 +43,17 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, as_vector, require_positive
 from ndob.contracts import Model, Observer, ObserverKernels, Packed
 from ndob.engine.jit import kernel
 from ndob.engine.linalg import sign
 from ndob.errors import ConfigError, ShapeError
+from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
 from ndob.observers.bandwidth import require_bandwidth
 from ndob.observers.kernels import generalized_momentum, momentum_input
 from ndob.observers.stability import refuse_second_order
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
 
 # ---- kernels; f = (k₁ (n), k₂ (n), k₃ (n), k₄ (n)); x = (p̂ (n), σ (n)) ----
 

@@ -16,15 +16,15 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ndob import fields as F
 from ndob._validate import FloatArray, as_matrix, require_positive, require_spd
 from ndob.contracts import BIAS, DQ, Model, Observer, ObserverKernels, Packed
 from ndob.errors import ConfigError
+from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
 from ndob.observers import kernels as _k
 from ndob.observers.bandwidth import largest_inertia, require_bandwidth
 from ndob.observers.stability import refuse_first_order
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
 
 
 @dataclass(frozen=True)

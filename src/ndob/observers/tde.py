@@ -16,10 +16,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import FloatArray
 from ndob.contracts import BIAS, DQ, Model, Observer, ObserverKernels, Packed
 from ndob.engine.jit import kernel
 from ndob.errors import ConfigError
+from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
 from ndob.observers.bandwidth import require_bandwidth
 from ndob.observers.linear_dob import (
@@ -28,8 +30,6 @@ from ndob.observers.linear_dob import (
     nominal_inertia,
     refuse_if_unstable,
 )
-from ndob.registry import BuildContext, Kind
-from ndob.scenario import fields as F
 
 # ---- kernels; f = (ω, 0.0 for no filter; M̄ (n)); x = (q̇_{k−1}, τ_{k−1}, τ̂_{k−1}) ----
 

@@ -2,7 +2,8 @@
 
     from ndob.scenario import load_scenario, build_case, run_case
 
-(Imported lazily, so that components can import `ndob.scenario.fields` for their keys.)
+(Imported lazily, so that `import ndob.scenario.fields` stays light; the key rules live in
+`ndob.fields`.)
 """
 
 from typing import Any

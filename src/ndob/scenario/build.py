@@ -18,8 +18,8 @@ from ndob.contracts import Plant, Reference
 from ndob.controllers import DisturbanceCompensated
 from ndob.disturbances.base import total
 from ndob.errors import ConfigError, NdobError, SimulationDiverged
+from ndob.kinds import BuildContext
 from ndob.models.base import Manipulator
-from ndob.registry import BuildContext
 from ndob.results import SimulationResult
 from ndob.scenario.schema import ROBOT
 from ndob.simulation.plant import RigidBodyPlant

@@ -1,6 +1,6 @@
 """Load and validate scenario files (TOML) into a fully populated, plain-data dict.
 
-Every error is a `ConfigError` that names the file and the key (see `ndob.scenario.fields`
+Every error is a `ConfigError` that names the file and the key (see `ndob.fields`
 for the rules per value). What needs the robot (one entry per joint, gains that must be
 symmetric positive definite, files a model refers to) is checked when a case is built
 (`ndob.scenario.build`), before anything runs.
@@ -14,9 +14,10 @@ from typing import Any
 
 from ndob._validate import read_toml
 from ndob.errors import ConfigError
+from ndob.fields import fill, text
 from ndob.io.files import check_name
 from ndob.scenario import schema
-from ndob.scenario.fields import Field, refuse_unknown, text
+from ndob.scenario.distributions import check_entries
 
 SECTIONS = (
     "scenario",
@@ -32,22 +33,6 @@ SECTIONS = (
     "sensing",
     "actuation",
 )
-
-
-def fill(where: str, given: Any, spec: dict[str, Field]) -> dict[str, Any]:
-    """`spec` defaults overridden by `given`; unknown, missing or ill-typed keys fail."""
-    if not isinstance(given, dict):
-        raise ConfigError(f"{where} must be a table, got {given!r:.80}")
-    refuse_unknown(where, given, sorted(spec))
-    out: dict[str, Any] = {}
-    for key, field in spec.items():
-        if key in given:
-            out[key] = field.check(where, key, given[key])
-        elif field.required:
-            raise ConfigError(f"{where}: required key '{key}' is missing")
-        else:
-            out[key] = copy.deepcopy(field.default)
-    return out
 
 
 def _kind(
@@ -117,9 +102,7 @@ def validate(
         out["cases"][name] = fill(where, case, {**observer, **schema.CASE_EXTRA, **law_overrides})
     if "sweep" in raw:
         out["sweep"] = fill(f"{source} [sweep]", raw["sweep"], schema.SWEEP)
-        from ndob.sweep.design import check_entries  # the entries' own rules, as `ndob sweep`
-
-        check_entries(out["sweep"]["parameters"], source)
+        check_entries(out["sweep"]["parameters"], source)  # as `ndob sweep` checks them
     if "compare" in raw:  # checked by ndob.compare.design, which knows its structure
         if not isinstance(raw["compare"], dict):
             raise ConfigError(f"{source} [compare] must be a table")

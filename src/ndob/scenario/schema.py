@@ -2,7 +2,7 @@
 
 A scenario is data (TOML). Loading fills every missing key with its default and rejects
 unknown keys and values of the wrong type or range, naming the file and the key (the rules
-are `ndob.scenario.fields`). `scenarios/paper_scara.toml` spells out every default.
+are `ndob.fields`). `scenarios/paper_scara.toml` spells out every default.
 Sections:
 
 - `[scenario]` name (a plain identifier: it names the default output folder), description;
@@ -28,9 +28,7 @@ The kinds and their keys come from the registry (`ndob.registry`); `ndob kinds` 
 
 from __future__ import annotations
 
-from typing import Any
-
-from ndob.scenario.fields import (
+from ndob.fields import (
     Field,
     choice,
     integer,
@@ -42,6 +40,7 @@ from ndob.scenario.fields import (
     text,
     vector,
 )
+from ndob.kinds import kind_spec as kind_spec  # a kind's table: lives with `Kind`
 
 Spec = dict[str, Field]
 
@@ -76,12 +75,6 @@ ROBOT: Spec = {
 CONTROLLER_EXTRA: Spec = {"backend": choice("ndob"), "law": text("computed_torque")}
 SCENARIO: Spec = {"name": text("scenario"), "description": text("")}
 CASE_EXTRA: Spec = {"label": text("")}
-
-
-def kind_spec(registry: Any, role: str, name: Any, key: str, where: str) -> Spec:
-    """The keys of the `role` kind `name` (from the registry), with `key` naming the kind."""
-    kind = registry.get_kind(role, name, where)
-    return {key: text(kind.name), **kind.fields}
 
 
 def inherited(spec: Spec) -> Spec:

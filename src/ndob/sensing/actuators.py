@@ -15,12 +15,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import per_joint_values, real
 from ndob.contracts import CommandKernels, CommandStage, Packed
 from ndob.disturbances.base import per_joint
 from ndob.errors import ConfigError
-from ndob.registry import Kind
-from ndob.scenario import fields as F
+from ndob.kinds import Kind
 from ndob.sensing import kernels as _k
 from ndob.sensing.sensors import (
     MAX_DELAY,

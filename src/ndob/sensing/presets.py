@@ -207,9 +207,10 @@ def build_stages(
     where: str = "",
 ) -> tuple[Any, ...]:
     """The stages of `side` from validated-or-raw kind tables (each checked against its
-    kind's keys, `ndob.scenario.load.fill`), built for `model`."""
-    from ndob.registry import BuildContext, default
-    from ndob.scenario.load import fill
+    kind's keys, `ndob.fields.fill`), built for `model`."""
+    from ndob.fields import fill
+    from ndob.kinds import BuildContext
+    from ndob.registry import default
 
     registry = registry or default()
     role = SIDES[side]

@@ -16,12 +16,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ndob import fields as F
 from ndob._validate import per_joint_values, real, require_positive
 from ndob.contracts import Packed, SensorKernels, SensorStage
 from ndob.disturbances.base import per_joint
 from ndob.errors import ConfigError
-from ndob.registry import Kind
-from ndob.scenario import fields as F
+from ndob.kinds import Kind
 from ndob.sensing import kernels as _k
 
 #: Φ⁻¹(p) is clipped to ±LOSS_BOUND: Φ(−40) ≈ 4e-350, below any double a draw can take.

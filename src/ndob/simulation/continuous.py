@@ -23,6 +23,7 @@ from ndob.errors import ConfigError, SimulationDiverged
 from ndob.results import SERIES, SimulationResult
 from ndob.sample import Sample
 from ndob.simulation.plant import RigidBodyPlant
+from ndob.simulation.record import assemble
 from ndob.simulation.settings import SimulationSettings
 
 
@@ -118,8 +119,6 @@ def simulate_continuous(
         "ivp_method": method,
         **(metadata or {}),
     }
-    from ndob.simulation.run import assemble
-
     result = assemble(record, grid, count, plant, controller, settings, meta, failure)
     if failure is not None:
         raise SimulationDiverged(

@@ -28,10 +28,10 @@ from typing import Any
 
 from ndob._validate import read_toml
 from ndob.errors import ConfigError
-from ndob.identify.excite import DEFAULTS
-from ndob.scenario.fields import (
+from ndob.fields import (
     REQUIRED,
     Field,
+    fill,
     integer,
     names,
     positive,
@@ -40,7 +40,7 @@ from ndob.scenario.fields import (
     text,
     vector,
 )
-from ndob.scenario.load import fill
+from ndob.identify.excite import DEFAULTS
 
 FIELDS: dict[str, Field] = {
     "model": text(),
