@@ -29,7 +29,7 @@ import time
 from typing import Any
 
 from ndob.engine.spec import pack_loop
-from ndob.scenario import build_case, bundled_scenario, load_scenario
+from ndob.scenario import KindSpec, build_case, bundled_scenario, load_scenario
 from ndob.sensing import (
     CommandDelay,
     CommandLoss,
@@ -56,9 +56,10 @@ def loops(
     name: str, reference: Any, samples: int, duration: float, on: bool, limit: float
 ) -> list[Any]:
     sc = load_scenario(bundled_scenario(name))
-    sc["simulation"]["duration"] = duration
+    sc = dataclasses.replace(sc, simulation=dataclasses.replace(sc.simulation, duration=duration))
     if reference is not None:
-        sc["reference"] = {"phase": 0.0, "offset": 0.0, **reference}
+        table = {"phase": 0.0, "offset": 0.0, **reference}
+        sc = dataclasses.replace(sc, reference=KindSpec.of(table, "kind"))
     case = build_case(sc, "dob")
     model = case.plant.model
     out = []

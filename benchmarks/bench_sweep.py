@@ -21,6 +21,7 @@ loading numba's cached kernels).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 import time
 from collections.abc import Callable
@@ -56,9 +57,9 @@ def main() -> None:
     from ndob.simulation import simulate_batch
 
     scenario = load_scenario(bundled_scenario("scara_montecarlo"))
-    scenario["simulation"]["duration"] = args.duration
-    scenario["sweep"]["keep_timeseries"] = []
-    scenario["sweep"]["chunk_size"] = args.chunk
+    sweep = {**(scenario.sweep or {}), "keep_timeseries": [], "chunk_size": args.chunk}
+    simulation = dataclasses.replace(scenario.simulation, duration=args.duration)
+    scenario = dataclasses.replace(scenario, simulation=simulation, sweep=sweep)
     design = parse_design(scenario, args.samples)
     runs = design.n_samples * len(design.cases)
 

@@ -10,20 +10,24 @@ prints each metric's largest relative change when the step is halved.
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 
 import numpy as np
 
 from ndob import simulate
 from ndob.analysis import compute_metrics
-from ndob.scenario import build_case, bundled_scenario, load_scenario
+from ndob.scenario import KindSpec, build_case, bundled_scenario, load_scenario
 
 STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5)
 
 
 def metrics_at(step: float, epsilon: float) -> dict[str, np.ndarray]:
     sc = load_scenario(bundled_scenario("paper_scara"))
-    sc["simulation"]["plant_step"] = step
-    sc["disturbance"][0]["smooth_epsilon"] = epsilon
+    friction, *rest = sc.disturbance
+    friction = KindSpec(friction.kind, {**friction.keys, "smooth_epsilon": epsilon})
+    sc = replace(
+        sc, simulation=replace(sc.simulation, plant_step=step), disturbance=(friction, *rest)
+    )
     out = {}
     for name in ("ctc", "dob"):
         case = build_case(sc, name)

@@ -40,6 +40,7 @@ from ndob.references import Step
 from ndob.registry import BuildContext
 from ndob.scenario import bundled_scenario, load_scenario
 from ndob.scenario.build import build_case, run_built
+from ndob.scenario.spec import KindSpec
 from ndob.simulation import RigidBodyPlant, SimulationSettings
 
 ROD = uniform_rods(1, 1.0, 1.0, gravity_in_plane=False)
@@ -355,7 +356,9 @@ def paper_case(**stick: float):  # type: ignore[no-untyped-def]
     """The paper's SCARA case "ctc" (computed torque, no observer) with `stick` given to its
     Stribeck term (scenarios/paper_scara.toml)."""
     scenario = load_scenario(bundled_scenario("paper_scara"))
-    scenario["disturbance"][0].update(stick)
+    first, *rest = scenario.disturbance
+    term = KindSpec(first.kind, {**first.keys, **stick})
+    scenario = replace(scenario, disturbance=(term, *rest))
     return scenario, build_case(scenario, "ctc")
 
 
@@ -367,14 +370,14 @@ def test_karnopp_removes_the_chatter_of_the_paper_case() -> None:
     change per joint, a stick-slip event, not chatter); with stick_time = 1 ms the joints
     are at rest, no sign change at all. (Eq. (18) runs as the Karnopp term with no window,
     which holds nothing, so the three runs share one compiled loop.)"""
-    scenario, case = paper_case(stick_window=0.01)
+    _, case = paper_case(stick_window=0.01)
     first, *rest = case.plant.disturbance.terms
     assert isinstance(first, KarnoppFriction)
     runs = {}
     for window, stick_time in ((0.0, 0.0), (0.01, 0.0), (0.01, 1e-3)):
         term = replace(first, stick_window=window, stick_time=stick_time)
         plant = replace(case.plant, disturbance=DisturbanceSum((term, *rest)))
-        runs[(window, stick_time)] = run_built(scenario, replace(case, plant=plant))
+        runs[(window, stick_time)] = run_built(replace(case, plant=plant))
     plateaus = [(8.0, 10.0), (13.0, 15.0), (18.0, 20.0)]
 
     def flips(res, j):  # type: ignore[no-untyped-def]

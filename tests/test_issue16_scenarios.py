@@ -33,7 +33,7 @@ DOCUMENTED = {
 def test_an_empty_stage_table_is_the_stage_with_its_documented_defaults(side, kind, table):
     raw = paper()
     raw[side] = {kind: dict(table)}
-    section = validate(raw, "s.toml")[side]
+    section = getattr(validate(raw, "s.toml"), side).tables
     assert section[kind]["enabled"] is True
     for key, value in DOCUMENTED[(side, kind)].items():
         assert section[kind][key] == value, key
@@ -44,7 +44,7 @@ def test_an_empty_stage_table_loads_as_the_spelled_out_one(side, kind):
     empty, spelled = paper(), paper()
     empty[side] = {kind: {}}
     spelled[side] = {kind: dict(DOCUMENTED[(side, kind)])}
-    assert validate(empty, "s.toml")[side] == validate(spelled, "s.toml")[side]
+    assert getattr(validate(empty, "s.toml"), side) == getattr(validate(spelled, "s.toml"), side)
 
 
 def test_a_comparison_case_with_an_empty_stage_table_is_parsed():
@@ -62,7 +62,7 @@ def test_a_preset_stage_given_as_an_empty_table_keeps_the_preset_values():
     raw = paper()
     raw["actuation"] = {"preset": "franka_panda", "low_pass": {}}
     raw["simulation"]["torque_limit"] = 50.0  # the preset's are for 7 joints
-    section = validate(raw, "s.toml")["actuation"]
+    section = validate(raw, "s.toml").actuation.tables
     from ndob.sensing.presets import preset
 
     for kind, keys in preset("franka_panda").tables("actuation").items():
@@ -280,7 +280,7 @@ def test_a_mujoco_timestep_that_does_not_divide_the_period_names_timestep():
     raw["plant"]["timestep"] = 3e-4
     sc = validate(raw, "s.toml")
     with pytest.raises(ConfigError) as info:
-        build_case(sc, next(iter(sc["cases"])))
+        build_case(sc, next(iter(sc.cases)))
     text = str(info.value)
     assert text.startswith("s.toml [plant]:") and "timestep" in text
     assert "plant_step" not in text
@@ -295,7 +295,7 @@ def test_a_bristle_friction_on_a_mujoco_plant_names_the_backend(kind):
     raw["disturbance"][0] = {"kind": kind}
     sc = validate(raw, "s.toml")
     with pytest.raises(ConfigError) as info:
-        build_case(sc, next(iter(sc["cases"])))
+        build_case(sc, next(iter(sc.cases)))
     text = str(info.value)
     assert f"[[disturbance]] #1 ({kind})" in text and "[plant] backend" in text
 

@@ -26,7 +26,7 @@ period = 10.0
 
 def test_paper_scenario_loads_and_builds():
     sc = load_scenario(bundled_scenario("paper_scara"))
-    assert list(sc["cases"]) == ["ctc", "dob", "dob_printed_sign"]
+    assert list(sc.cases) == ["ctc", "dob", "dob_printed_sign"]
     case = build_case(sc, "dob")
     assert case.plant.model is not case.controller.model  # separate objects, even when equal
     assert case.controller.observer.coupling_sign == "corrected"
@@ -95,7 +95,7 @@ def test_non_spd_gain_in_file(tmp_path):
 )
 def test_every_bundled_scenario_builds_each_case(name):
     sc = load_scenario(bundled_scenario(name))
-    for case in sc["cases"]:
+    for case in sc.cases:
         built = build_case(sc, case)
         assert built.plant.model.n_joints == built.controller.n_joints
 

@@ -635,7 +635,7 @@ samples = 2
 enabled = false
 """
     sc = load_scenario(write(tmp_path, text))
-    assert revalidate(sc)["actuation"] == sc["actuation"]  # validates again to itself
+    assert revalidate(sc.to_dict()) == sc  # validates again to itself
     case = build_case(sc, "ctc")
     s = case.settings
     assert s.control_period == 1e-3 and s.torque_limit == (87.0,) * 4 + (12.0,) * 3
@@ -645,7 +645,7 @@ enabled = false
     )
     assert s.actuation == (CommandLowPass(50.0, "backward_euler"), CommandDelay(2))
     ur = load_scenario(write(tmp_path, '[sensing]\npreset = "ur_cb3"\n'))
-    assert ur["simulation"]["control_period"] == 8e-3
+    assert ur.simulation.control_period == 8e-3
 
 
 @pytest.mark.parametrize(

@@ -117,13 +117,13 @@ seed = 1
     assert design.grid_point(4)["controller.kp"] == 16.0
     values = sample_values(design, 4)
     sc = sample_scenario(scenario, design, 4)
-    assert sc["controller"]["kp"] == 16.0 and sc["cases"]["dob"]["gamma"] == 5.0
-    assert sc["plant"]["mass_scale"] == [values[f"plant.mass_scale[{k}]"] for k in range(4)]
-    nominal = np.array(scenario["disturbance"][0]["viscous"])
+    assert sc.law.keys["kp"] == 16.0 and sc.cases["dob"].observer.keys["gamma"] == 5.0
+    assert sc.plant.mass_scale == [values[f"plant.mass_scale[{k}]"] for k in range(4)]
+    nominal = np.array(scenario.disturbance[0].keys["viscous"])
     factor = values["disturbance.0.viscous:scale"]
-    assert np.allclose(sc["disturbance"][0]["viscous"], nominal * factor)
-    assert isinstance(values["noise.seed"], int) and sc["noise"]["seed"] == values["noise.seed"]
-    assert scenario["controller"]["kp"] == 16.0  # the base scenario is left alone
+    assert np.allclose(sc.disturbance[0].keys["viscous"], nominal * factor)
+    assert isinstance(values["noise.seed"], int) and sc.noise.seed == values["noise.seed"]
+    assert scenario.law.keys["kp"] == 16.0  # the base scenario is left alone
 
 
 def test_sample_generator_is_the_spawned_child(tmp_path: Path) -> None:
@@ -207,16 +207,16 @@ def test_bundled_montecarlo_scenario() -> None:
     paper = load_scenario(bundled_scenario("paper_scara"))
     design = parse_design(scenario)
     assert design.n_samples == 200 and design.cases == ("ctc", "dob")
-    assert set(scenario["cases"]) == {"ctc", "dob"}
-    for section in ("simulation", "noise", "plant", "controller", "reference"):
-        assert scenario[section] == paper[section]
-    assert scenario["disturbance"] == paper["disturbance"]
+    assert set(scenario.cases) == {"ctc", "dob"}
+    for section in ("simulation", "noise", "plant", "controller", "law", "reference"):
+        assert getattr(scenario, section) == getattr(paper, section)
+    assert scenario.disturbance == paper.disturbance
     # Every key is written out in the file, [sweep] included.
     text = bundled_scenario("scara_montecarlo").read_text()
     for key in ("samples", "seed", "cases", "keep_timeseries", "chunk_size"):
         assert re.search(rf"^{key} = ", text, flags=re.M), key
     assert "[sweep.parameters]" in text and "[sweep.grid]" in text
-    weights = sample_scenario(scenario, design, 0)["disturbance"][1]["weights"]
+    weights = sample_scenario(scenario, design, 0).disturbance[1].keys["weights"]
     assert 0 <= weights[0] <= 20 and weights[1] == pytest.approx(weights[0] / 2)
 
 

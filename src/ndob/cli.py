@@ -66,7 +66,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from ndob.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    out = out_argument(args.out, Path("out") / scenario["scenario"]["name"])
+    out = out_argument(args.out, Path("out") / scenario.name)
     metrics = run_study(scenario, out, quiet=args.quiet)
     _summary(metrics, out)
     return 0

@@ -19,7 +19,7 @@ def run_from_cli(args: argparse.Namespace) -> int:
     options = executor_options(args)
     scenario = load_scenario(args.scenario)
     design = parse_design(scenario)
-    out = out_argument(args.out, Path("out") / f"{scenario['scenario']['name']}_compare")
+    out = out_argument(args.out, Path("out") / f"{scenario.name}_compare")
     table = run_compare(scenario, out, **options, quiet=args.quiet)
     timing = None if args.no_timing else observer_timing(scenario, design)
     report = write_report(out, scenario, design, table, timing)

@@ -66,6 +66,7 @@ from ndob.analysis.collision import STATISTICS, Detector, schedule_onsets
 from ndob.errors import ConfigError, NdobError
 from ndob.fields import refuse_unknown
 from ndob.io.files import check_name
+from ndob.scenario.spec import Scenario
 
 KEYS = {
     "observers",
@@ -209,10 +210,11 @@ class CompareDesign:
         return json.dumps(body, sort_keys=True, default=str)
 
 
-def fingerprint(scenario: dict[str, Any], design: CompareDesign) -> str:
-    """SHA-256 of the scenario (minus its location and [compare]/[sweep]) and the design."""
+def fingerprint(scenario: Scenario, design: CompareDesign) -> str:
+    """SHA-256 of the scenario's data (minus its location and [compare]/[sweep]) and the
+    design."""
     skip = ("source", "base_dir", "sweep", "compare", "registry")
-    body = {k: v for k, v in scenario.items() if k not in skip}
+    body = {k: v for k, v in scenario.to_dict().items() if k not in skip}
     text = json.dumps({"scenario": body, "design": design.identity()}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -247,17 +249,17 @@ def _numbers(where: str, key: str, value: Any, strict: bool) -> tuple[float, ...
     return tuple(_number(where, f"{key}[{k}]", v, 0.0, strict) for k, v in enumerate(value))
 
 
-def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesign:
+def parse_design(scenario: Scenario, registry: Any = None) -> CompareDesign:
     """The `[compare]` design of a loaded scenario; every error names the file and key."""
     from ndob.fields import fill
     from ndob.registry import default
 
-    registry = registry or scenario.get("registry") or default()
-    source = scenario.get("source", "<scenario>")
+    registry = registry or scenario.registry or default()
+    source = scenario.source
     where = f"{source} [compare]"
-    if "compare" not in scenario:
+    if scenario.compare is None:
         raise ConfigError(f"{source}: no [compare] section; add one to run `ndob compare`")
-    raw = scenario["compare"]
+    raw = dict(scenario.compare)
     refuse_unknown(where, raw, sorted(KEYS))
     observers_raw = raw.get("observers", ["none", "paper", "momentum"])
     observer_tables: dict[str, Any] = raw.get("observer_keys", {})
@@ -283,7 +285,7 @@ def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesig
         checked = fill(f"{where} observers.{name}", given, dict(kind.fields))
         observer_keys[name] = tuple(sorted((k, checked[k]) for k in given))
     law_tables: dict[str, Any] = {}
-    laws_raw = raw.get("laws", [scenario["controller"]["law"]])
+    laws_raw = raw.get("laws", [scenario.law.kind])
     if isinstance(laws_raw, dict):  # [compare.laws.NAME] tables: the laws and their keys
         law_tables, laws = laws_raw, tuple(laws_raw)
     else:
@@ -328,7 +330,7 @@ def parse_design(scenario: dict[str, Any], registry: Any = None) -> CompareDesig
     # the estimate lives beside the table's schema in `compare.runs`.
     from ndob.compare.runs import check_memory
 
-    check_memory(design, f"{scenario.get('source', '<scenario>')} [compare]")
+    check_memory(design, f"{source} [compare]")
     check_runs(scenario, design, registry)
     return design
 
@@ -373,24 +375,20 @@ def _detection(raw: dict[str, Any], where: str) -> tuple[Detector | None, float]
     return detector, window
 
 
-def _law_keys(
-    scenario: dict[str, Any], kind: Any, given: Any, where: str
-) -> tuple[tuple[str, Any], ...]:
+def _law_keys(scenario: Scenario, kind: Any, given: Any, where: str) -> tuple[tuple[str, Any], ...]:
     from ndob.fields import fill
 
     if not isinstance(given, dict):
         raise ConfigError(f"{where} must be a table of the law's keys, got {given!r:.80}")
     base = {}
-    ctrl = scenario["controller"]
-    if ctrl.get("law") == kind.name:  # the [controller] law: start from its keys
-        base = {k: ctrl[k] for k in kind.fields if k in ctrl}
+    law = scenario.law
+    if law.kind == kind.name:  # the [controller] law: start from its keys
+        base = {k: law.keys[k] for k in kind.fields if k in law.keys}
     keys = fill(where, {**base, **given}, dict(kind.fields))
     return tuple(sorted(keys.items()))
 
 
-def _case(
-    scenario: dict[str, Any], name: str, spec: Any, where: str, registry: Any
-) -> DisturbanceCase:
+def _case(scenario: Scenario, name: str, spec: Any, where: str, registry: Any) -> DisturbanceCase:
     from ndob.fields import fill
     from ndob.scenario import schema
 
@@ -458,7 +456,7 @@ def _term_onsets(terms: list[dict[str, Any]]) -> tuple[float, ...]:
 # ----------------------------------------------------------------------------- up-front checks
 
 
-def check_runs(scenario: dict[str, Any], design: CompareDesign, registry: Any = None) -> None:
+def check_runs(scenario: Scenario, design: CompareDesign, registry: Any = None) -> None:
     """Refuse, before any run, a design whose runs could not be built, naming its key.
 
     Every run is built as `ndob run` builds a case (`ndob.scenario.build`: the kinds' own
@@ -469,9 +467,9 @@ def check_runs(scenario: dict[str, Any], design: CompareDesign, registry: Any = 
     time for statistics."""
     from ndob.registry import default
 
-    registry = registry or scenario.get("registry") or default()
-    source = scenario.get("source", "<scenario>")
-    duration = scenario["simulation"]["duration"]
+    registry = registry or scenario.registry or default()
+    source = scenario.source
+    duration = scenario.simulation.duration
     if design.settle >= duration:
         raise ConfigError(
             f"{source} [compare]: settle = {design.settle:g} s is not shorter than [simulation] "
@@ -484,22 +482,22 @@ def check_runs(scenario: dict[str, Any], design: CompareDesign, registry: Any = 
     _check_every_run(scenario, design, laws, observers)
 
 
-def _table_where(scenario: dict[str, Any], key: str, name: str) -> str:
+def _table_where(scenario: Scenario, key: str, name: str) -> str:
     """Where a method's keys were written: [compare.laws.NAME] (or observers, observer_keys)
     if the file has that table, else the [compare] list."""
-    source = scenario.get("source", "<scenario>")
-    raw = scenario["compare"]
+    source = scenario.source
+    raw = scenario.compare or {}
     if isinstance(raw.get(key), dict) and name in raw[key]:
         return f"{source} [compare.{key}.{name}]"
     if key == "observers" and name in raw.get("observer_keys", {}):
         return f"{source} [compare.observer_keys.{name}]"
-    if key == "laws" and name == scenario["controller"]["law"]:
+    if key == "laws" and name == scenario.law.kind:
         return f"{source} [controller]"  # a [compare] list takes the [controller]'s keys
     return f"{source} [compare] {key} ({name})"
 
 
 def _built_methods(
-    scenario: dict[str, Any], design: CompareDesign, registry: Any
+    scenario: Scenario, design: CompareDesign, registry: Any
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Each law and observer of the design built for the controller's model, at [compare]
     bandwidth; a failure names the table of its keys."""
@@ -509,11 +507,9 @@ def _built_methods(
     from ndob.scenario import schema
     from ndob.scenario.build import build_kind, build_model
 
-    source = scenario.get("source", "<scenario>")
-    model = build_model(
-        scenario["controller"], scenario.get("base_dir", "."), f"{source} [controller]"
-    )
-    period = scenario["simulation"]["control_period"]
+    source = scenario.source
+    model = build_model(scenario.controller, scenario.base_dir, f"{source} [controller]")
+    period = scenario.simulation.control_period
     laws: dict[str, Any] = {}
     observers: dict[str, Any] = {}
     for method in design.methods:
@@ -578,40 +574,42 @@ def _same(a: Any, b: Any) -> bool:
     )
 
 
-def _check_case(scenario: dict[str, Any], case: DisturbanceCase, registry: Any) -> None:
+def _check_case(scenario: Scenario, case: DisturbanceCase, registry: Any) -> None:
     """A case's plant model (its mismatch applied), terms and stages, built as a run builds
     them; a failure names [compare.cases.NAME]."""
-    import copy
+    from dataclasses import replace
 
     from ndob.scenario.build import build_disturbance, build_model, build_stages
+    from ndob.scenario.spec import KindSpec, Stages
 
-    source = scenario.get("source", "<scenario>")
+    source = scenario.source
     at = f"{source} [compare.cases.{case.name}]"
-    base = scenario.get("base_dir", ".")
-    plant = copy.deepcopy(scenario["plant"])
+    base = scenario.base_dir
+    plant = scenario.plant
     model = build_model(plant, base, f"{source} [plant]")
     if case.mass_scale != 1.0 or case.payload_mass != 0.0:  # as `sample_scenario` applies them
-        scale = plant["mass_scale"]
+        scale = plant.mass_scale
         factor = case.mass_scale
-        plant["mass_scale"] = (
-            [v * factor for v in scale] if isinstance(scale, list) else scale * factor
+        plant = replace(
+            plant,
+            mass_scale=[v * factor for v in scale] if isinstance(scale, list) else scale * factor,
+            payload_mass=plant.payload_mass + case.payload_mass,
         )
-        plant["payload_mass"] = plant["payload_mass"] + case.payload_mass
         model = build_model(plant, base, at)
-    build_disturbance(list(case.terms), model, at, registry)
-    sides = {"source": at, "sensing": case.sensing or {}, "actuation": case.actuation or {}}
-    build_stages(sides, model, registry)
+    build_disturbance([KindSpec.of(t, "kind") for t in case.terms], model, at, registry)
+    sensing, actuation = Stages.of(case.sensing or {}), Stages.of(case.actuation or {})
+    build_stages(sensing, actuation, model, registry, at)
 
 
 def _check_every_run(
-    scenario: dict[str, Any], design: CompareDesign, laws: dict[str, Any], observers: Any
+    scenario: Scenario, design: CompareDesign, laws: dict[str, Any], observers: Any
 ) -> None:
     """Each method on the first case, and each case with the first method, built as its
     runs are (`ndob.compare.runs.build_run`): what is left (the scenario's own sections as
     every run uses them) is refused here, not reported in each row."""
     from ndob.compare.runs import build_run
 
-    source = scenario.get("source", "<scenario>")
+    source = scenario.source
     firsts: dict[str, Sample] = {}
     for sample in design.samples():
         firsts.setdefault(sample.case, sample)

@@ -35,6 +35,7 @@ from ndob.compare.metrics import METRICS
 from ndob.errors import NdobError
 from ndob.io.files import OutputFolder
 from ndob.io.report import md
+from ndob.scenario.spec import Scenario
 
 #: Lower is better for every metric.
 HEADLINE = ("tracking_rms", "estimation_rmse", "estimation_delay", "estimate_std", "control_effort")
@@ -231,9 +232,7 @@ def winners(summary: pd.DataFrame, design: CompareDesign) -> list[str]:
     return out
 
 
-def observer_timing(
-    scenario: dict[str, Any], design: CompareDesign, repeat: int = 5
-) -> dict[str, Any]:
+def observer_timing(scenario: Scenario, design: CompareDesign, repeat: int = 5) -> dict[str, Any]:
     """Loop time per control step per observer (first law, noise case or first case)."""
     from ndob.compare.runs import build_run
     from ndob.simulation.run import simulate
@@ -370,15 +369,15 @@ def _stages(section: dict[str, Any]) -> str:
     return preset + ("; ".join(parts) if parts else "none")
 
 
-def stage_lines(scenario: dict[str, Any], design: CompareDesign) -> list[str]:
+def stage_lines(scenario: Scenario, design: CompareDesign) -> list[str]:
     """What the controller measured and what the plant received (docs/sensing.md): the
     scenario's stages, which torque the observer reads, and every case's own stages."""
-    sim = scenario["simulation"]
+    sim = scenario.simulation
     lines = [
-        f"Sensing: {md(_stages(scenario.get('sensing', {})))}. Actuation: "
-        f"{md(_stages(scenario.get('actuation', {})))}; torque limit "
-        f"{sim['torque_limit'] or 'none'}. The observer reads the "
-        f"{sim.get('observer_torque', 'applied')} torque.",
+        f"Sensing: {md(_stages(scenario.sensing.to_dict()))}. Actuation: "
+        f"{md(_stages(scenario.actuation.to_dict()))}; torque limit "
+        f"{sim.torque_limit or 'none'}. The observer reads the "
+        f"{sim.observer_torque} torque.",
     ]
     for case in design.cases:
         for side in ("sensing", "actuation"):
@@ -390,7 +389,7 @@ def stage_lines(scenario: dict[str, Any], design: CompareDesign) -> list[str]:
 
 def write_report(
     out: Path,
-    scenario: dict[str, Any],
+    scenario: Scenario,
     design: CompareDesign,
     table: pd.DataFrame,
     timing: dict[str, Any] | None = None,
@@ -408,9 +407,9 @@ def write_report(
     figures = write_figures(out, summary, trade, design)
     head = headline(summary, design)
     lines = [
-        f"# Observer comparison: {scenario['scenario']['name']}",
+        f"# Observer comparison: {scenario.name}",
         "",
-        scenario["scenario"].get("description", ""),
+        scenario.description,
         "",
         f"Methods: {', '.join(f'`{m}`' for m in design.method_names)}. Matched bandwidth "
         f"ω = {design.bandwidth:g} rad/s (every observer built by `from_bandwidth`); noise levels "
@@ -432,7 +431,7 @@ def write_report(
         *winners(summary, design),
         "",
     ]
-    detection = collision_detection(summary, design, float(scenario["simulation"]["duration"]))
+    detection = collision_detection(summary, design, float(scenario.simulation.duration))
     if detection:
         lines += [detection]
     if not trade.empty:

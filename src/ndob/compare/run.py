@@ -29,14 +29,13 @@ from ndob.compare.design import CompareDesign, Method, Sample, fingerprint, pars
 from ndob.compare.metrics import failed_metrics, run_metrics
 from ndob.compare.runs import build_run, table_schema
 from ndob.errors import NdobError
+from ndob.scenario.spec import Scenario
 
 Row = dict[str, Any]
 SAMPLE_COLUMNS = ("disturbance", "noise", "seed", "bandwidth", "tradeoff", "observer", "law")
 
 
-def evaluate(
-    scenario: dict[str, Any], design: CompareDesign, sample: Sample, method: Method
-) -> Row:
+def evaluate(scenario: Scenario, design: CompareDesign, sample: Sample, method: Method) -> Row:
     """One row: the run's metrics, or its error."""
     from ndob.scenario.build import run_built
 
@@ -52,8 +51,8 @@ def evaluate(
         "law": method.law,
     }
     try:
-        sc, case = build_run(scenario, design, sample, method)
-        result = run_built(sc, case)
+        _, case = build_run(scenario, design, sample, method)
+        result = run_built(case)
     except NdobError as exc:
         return {**row, **failed_metrics(), "diverged": False, "error": str(exc), "path": None}
     case_spec = design.case(sample.case)
@@ -75,7 +74,7 @@ def evaluate(
 
 @dataclass(frozen=True)
 class CompareTask:
-    scenario: dict[str, Any]
+    scenario: Scenario
     design: CompareDesign
     indices: tuple[int, ...]
     threads: int | None = None
@@ -101,7 +100,7 @@ def evaluate_task(task: CompareTask) -> CompareResult:
     return CompareResult(task.indices, rows, time.perf_counter() - start)
 
 
-def _compile(scenario: dict[str, Any], design: CompareDesign) -> None:
+def _compile(scenario: Scenario, design: CompareDesign) -> None:
     """Compile every loop structure the design needs side by side, before any worker starts
     (one sample of each case for each method; `compile_ahead` keeps the distinct ones)."""
     from ndob.simulation.run import compile_ahead
@@ -142,7 +141,7 @@ def upgrade_parts(store: Any) -> int:
     return count
 
 
-def _check_detection(scenario: dict[str, Any], design: CompareDesign) -> None:
+def _check_detection(scenario: Scenario, design: CompareDesign) -> None:
     """Per-joint detection thresholds must have one entry or one per joint of the robot."""
     from ndob.errors import ConfigError
 
@@ -156,13 +155,13 @@ def _check_detection(scenario: dict[str, Any], design: CompareDesign) -> None:
     n = case.plant.model.n_joints
     if len(theta) != n:
         raise ConfigError(
-            f"{scenario.get('source', '<scenario>')} [compare]: 'detection_threshold' has "
+            f"{scenario.source} [compare]: 'detection_threshold' has "
             f"{len(theta)} entries but the robot has {n} joints; give {n} numbers or one"
         )
 
 
 def run_compare(
-    scenario_or_path: dict[str, Any] | str | Path,
+    scenario_or_path: Scenario | str | Path,
     out_dir: str | Path,
     executor: str = "local",
     workers: int | None = None,
@@ -186,8 +185,8 @@ def run_compare(
     with store.locked():
         header = {
             "kind": "compare",
-            "scenario": scenario["scenario"]["name"],
-            "source": scenario.get("source"),
+            "scenario": scenario.name,
+            "source": scenario.source,
             "methods": list(design.method_names),
             "columns": store.schema.names,
         }

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
 
 from ndob.compare.metrics import METRICS
+from ndob.scenario.spec import CaseSpec, KindSpec, Scenario, Stages
 
 if TYPE_CHECKING:
     from ndob.compare.design import CompareDesign, Method, Sample
@@ -53,20 +55,21 @@ def _union_slots(design: CompareDesign) -> list[tuple[str, int]]:
     return slots
 
 
-def _disturbance(scenario: dict[str, Any], design: CompareDesign, case_name: str, model: Any):  # type: ignore[no-untyped-def]
+def _disturbance(scenario: Scenario, design: CompareDesign, case_name: str, model: Any):  # type: ignore[no-untyped-def]
     """The case's terms in the union order, neutral terms where the case has none."""
     from ndob.disturbances.base import total
     from ndob.registry import default
     from ndob.scenario.build import build_disturbance
 
-    registry = scenario.get("registry") or default()
+    registry = scenario.registry or default()
     case = design.case(case_name)
-    source = f"{scenario['source']} [compare] cases.{case_name}"
+    source = f"{scenario.source} [compare] cases.{case_name}"
     built = []
     for kind_name, k in _union_slots(design):
         mine = [t for t in case.terms if t["kind"] == kind_name]
         if k < len(mine):
-            built.append(build_disturbance([mine[k]], model, source, registry))
+            term = KindSpec.of(mine[k], "kind")
+            built.append(build_disturbance([term], model, source, registry))
             continue
         kind = registry.get_kind("disturbance", kind_name)
         if kind.neutral is not None:
@@ -79,43 +82,50 @@ def _scaled(value: Any, factor: float) -> Any:
 
 
 def sample_scenario(
-    scenario: dict[str, Any], design: CompareDesign, sample: Sample, method: Method
-) -> dict[str, Any]:
+    scenario: Scenario, design: CompareDesign, sample: Sample, method: Method
+) -> Scenario:
     """The scenario (one case, "run") of one method on one sample."""
     from ndob.fields import fill
     from ndob.registry import default
     from ndob.scenario import schema
 
-    registry = scenario.get("registry") or default()
-    out = copy.deepcopy({k: v for k, v in scenario.items() if k != "registry"})
-    if "registry" in scenario:
-        out["registry"] = scenario["registry"]
+    registry = scenario.registry or default()
     case = design.case(sample.case)
-    plant = out["plant"]
-    plant["mass_scale"] = _scaled(plant["mass_scale"], case.mass_scale)
-    plant["payload_mass"] = plant["payload_mass"] + case.payload_mass
-    noise = out["noise"]
-    noise["position_std"] = _scaled(noise["position_std"], sample.noise)
-    noise["velocity_std"] = _scaled(noise["velocity_std"], sample.noise)
-    noise["seed"] = int(noise["seed"]) + sample.seed
-    out["disturbance"] = []
-    for side in ("sensing", "actuation"):  # a case's own stages replace the scenario's
-        if getattr(case, side) is not None:
-            out[side] = copy.deepcopy(getattr(case, side))
-    ctrl = out["controller"]
-    for key in registry.get_kind("law", ctrl["law"]).fields:
-        ctrl.pop(key, None)
-    ctrl.update({"law": method.law, **dict(method.law_keys)})
+    plant = replace(
+        scenario.plant,
+        mass_scale=_scaled(scenario.plant.mass_scale, case.mass_scale),
+        payload_mass=scenario.plant.payload_mass + case.payload_mass,
+    )
+    noise = replace(
+        scenario.noise,
+        position_std=_scaled(scenario.noise.position_std, sample.noise),
+        velocity_std=_scaled(scenario.noise.velocity_std, sample.noise),
+        seed=int(scenario.noise.seed) + sample.seed,
+    )
+    # a case's own stages replace the scenario's
+    sensing = scenario.sensing if case.sensing is None else Stages.of(copy.deepcopy(case.sensing))
+    actuation = (
+        scenario.actuation if case.actuation is None else Stages.of(copy.deepcopy(case.actuation))
+    )
     kind = registry.get_kind("observer", method.observer)
     given: dict[str, Any] = {"observer": method.observer, **dict(method.observer_keys)}
     if "bandwidth" in kind.fields:
         given["bandwidth"] = sample.bandwidth
     spec = schema.kind_spec(registry, "observer", method.observer, "observer", "[compare]")
-    out["cases"] = {"run": fill(f"{scenario['source']} [compare]", given, {**spec})}
-    return out
+    observer = fill(f"{scenario.source} [compare]", given, {**spec})
+    return replace(
+        scenario,
+        plant=plant,
+        noise=noise,
+        disturbance=(),
+        sensing=sensing,
+        actuation=actuation,
+        law=KindSpec(method.law, dict(method.law_keys)),
+        cases={"run": CaseSpec("run", KindSpec.of(observer, "observer"))},
+    )
 
 
-def build_run(scenario: dict[str, Any], design: CompareDesign, sample: Sample, method: Method):  # type: ignore[no-untyped-def]
+def build_run(scenario: Scenario, design: CompareDesign, sample: Sample, method: Method):  # type: ignore[no-untyped-def]
     """The built case (plant with the padded disturbance, controller, reference, settings)."""
     from ndob.scenario.build import build_case
 

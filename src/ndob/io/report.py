@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ndob.io.files import atomic_write_text
 from ndob.results import SimulationResult
+
+if TYPE_CHECKING:
+    from ndob.scenario.spec import Scenario
 
 _MARKDOWN = str.maketrans({c: "\\" + c for c in "\\`*_[]<>|~#"})
 
@@ -103,18 +106,10 @@ def _theorem1(metrics: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _erratum(
-    scenario: dict[str, Any], metrics: dict[str, Any], joints: tuple[str, ...]
-) -> list[str]:
-    cases = scenario["cases"]
-    printed = [
-        k for k, c in cases.items() if c["observer"] == "paper" and c["coupling_sign"] == "printed"
-    ]
-    corrected = [
-        k
-        for k, c in cases.items()
-        if c["observer"] == "paper" and c["coupling_sign"] == "corrected"
-    ]
+def _erratum(scenario: Scenario, metrics: dict[str, Any], joints: tuple[str, ...]) -> list[str]:
+    paper = {k: c.observer.keys for k, c in scenario.cases.items() if c.observer.kind == "paper"}
+    printed = [k for k, keys in paper.items() if keys["coupling_sign"] == "printed"]
+    corrected = [k for k, keys in paper.items() if keys["coupling_sign"] == "corrected"]
     if not printed or not corrected:
         return []
     p, c = printed[0], corrected[0]
@@ -208,7 +203,7 @@ def _stage_lines(result: SimulationResult) -> list[str]:
 
 def write_report(
     path: Path,
-    scenario: dict[str, Any],
+    scenario: Scenario,
     metrics: dict[str, Any],
     results: dict[str, SimulationResult],
     labels: dict[str, str],
@@ -216,19 +211,19 @@ def write_report(
     """Write the Markdown report of a study."""
     first = next(iter(results.values()))
     joints = first.joint_names
-    sim = scenario["simulation"]
+    sim = scenario.simulation
     units = ", ".join(
         f"{j} [{'rad' if k == 'revolute' else 'm'}]"
         for j, k in zip(joints, first.joint_kinds, strict=True)
     )
     lines = [
-        f"# {scenario['scenario']['name']}",
+        f"# {scenario.name}",
         "",
-        scenario["scenario"]["description"],
+        scenario.description,
         "",
-        f"Scenario file: `{Path(scenario['source']).name}`. Simulated {sim['duration']} s; control "
-        f"period {sim['control_period']} s with zero-order hold; plant integrated by "
-        f"{sim['integrator']} at {sim['plant_step']} s (mode {sim['mode']}); path(s): "
+        f"Scenario file: `{Path(scenario.source).name}`. Simulated {sim.duration} s; control "
+        f"period {sim.control_period} s with zero-order hold; plant integrated by "
+        f"{sim.integrator} at {sim.plant_step} s (mode {sim.mode}); path(s): "
         + ", ".join(sorted({_path_label(m) for m in metrics["cases"].values()}))
         + ".",
         "",

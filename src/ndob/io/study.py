@@ -30,7 +30,8 @@ from ndob.io.figures import disturbance_figure, joint_positions_figure, save_fig
 from ndob.io.files import OutputFolder
 from ndob.io.report import write_report
 from ndob.results import SimulationResult
-from ndob.scenario.build import Case, build_case, case_gains, run_built
+from ndob.scenario.build import Case, build_case, run_built
+from ndob.scenario.spec import Scenario
 from ndob.simulation.run import compile_ahead
 
 #: The erratum check's one-joint inertia: the size of the SCARA's p5 (NOTES.md §1).
@@ -84,28 +85,27 @@ def _uniform(gain: Any) -> float | None:
     return None
 
 
-def theorem1_for(scenario: dict[str, Any], n_joints: int) -> dict[str, Any]:
+def theorem1_for(scenario: Scenario, n_joints: int) -> dict[str, Any]:
     """Theorem 1's report for every case with the paper's observer, with its own gains.
 
     Also the one-joint erratum check (`ndob.analysis.erratum`) at the inertia of the SCARA's
     p5 for both coupling signs, when the case's K_p and K_v are the same on every joint.
     """
     out = {}
-    for name, case in scenario["cases"].items():
-        if case["observer"] != "paper":
+    for name, case in scenario.cases.items():
+        if case.observer.kind != "paper":
             continue
-        kp, kv = case_gains(scenario, name)
+        kp, kv = scenario.gains(name)
+        alpha, gamma = case.observer.keys["alpha"], case.observer.keys["gamma"]
         try:
-            report = check_theorem1(
-                kp, kv, case["alpha"], case["gamma"], n_joints=n_joints, warn=False
-            )
+            report = check_theorem1(kp, kv, alpha, gamma, n_joints=n_joints, warn=False)
         except NdobError as exc:
-            raise ConfigError(f"{scenario['source']} [cases.{name}]: {exc}") from None
+            raise ConfigError(f"{scenario.source} [cases.{name}]: {exc}") from None
         entry: dict[str, Any] = {
             "kp": kp,
             "kv": kv,
-            "alpha": case["alpha"],
-            "gamma": case["gamma"],
+            "alpha": alpha,
+            "gamma": gamma,
             **report.to_dict(),
         }
         kp1, kv1 = _uniform(kp), _uniform(kv)
@@ -113,10 +113,10 @@ def theorem1_for(scenario: dict[str, Any], n_joints: int) -> dict[str, Any]:
             entry["one_joint_spectral_abscissa"] = {
                 "inertia": ERRATUM_INERTIA,
                 "printed": one_joint_spectral_abscissa(
-                    ERRATUM_INERTIA, kp1, kv1, case["alpha"], case["gamma"], True
+                    ERRATUM_INERTIA, kp1, kv1, alpha, gamma, True
                 ),
                 "corrected": one_joint_spectral_abscissa(
-                    ERRATUM_INERTIA, kp1, kv1, case["alpha"], case["gamma"], False
+                    ERRATUM_INERTIA, kp1, kv1, alpha, gamma, False
                 ),
             }
         out[name] = entry
@@ -127,13 +127,13 @@ def _write_metrics(out: OutputFolder, metrics: dict[str, Any]) -> None:
     out.write_text("metrics.json", json.dumps(_clean(metrics), indent=2))
 
 
-def run_study(scenario: dict[str, Any], out_dir: str | Path, quiet: bool = False) -> dict[str, Any]:
+def run_study(scenario: Scenario, out_dir: str | Path, quiet: bool = False) -> dict[str, Any]:
     """Run all cases, write every output (see module docs), return the metrics dict.
 
-    Every case is built (and so validated) before the first one runs, and the output folder
-    is locked for the duration: a second `ndob run` on it fails at once.
+    Every case is built (and so validated) once, before the first one runs, and the output
+    folder is locked for the duration: a second `ndob run` on it fails at once.
     """
-    names = list(scenario["cases"])
+    names = list(scenario.cases)
     cases = {name: build_case(scenario, name) for name in names}
     compile_ahead(
         [
@@ -152,7 +152,7 @@ def run_study(scenario: dict[str, Any], out_dir: str | Path, quiet: bool = False
 
 
 def _run_cases(
-    scenario: dict[str, Any],
+    scenario: Scenario,
     cases: dict[str, Case],
     out: OutputFolder,
     series: OutputFolder,
@@ -161,8 +161,8 @@ def _run_cases(
 ) -> dict[str, Any]:
     results: dict[str, SimulationResult] = {}
     metrics: dict[str, Any] = {
-        "scenario": scenario["scenario"]["name"],
-        "source": scenario["source"],
+        "scenario": scenario.name,
+        "source": scenario.source,
         "versions": versions(),
         "theorem1": theorem1_for(scenario, n_joints),
         "cases": {},
@@ -172,10 +172,10 @@ def _run_cases(
         start = time.perf_counter()
         if not quiet:
             print(f"[{i}/{len(names)}] running case {name} ...", file=sys.stderr, flush=True)
-        result = run_built(scenario, cases[name])
+        result = run_built(cases[name])
         results[name] = result
         result.save(series, name)
-        with_obs = scenario["cases"][name]["observer"] != "none"
+        with_obs = scenario.cases[name].observer.kind != "none"
         metrics["cases"][name] = case_metrics(result, with_obs)
         metrics["cases"][name]["wall_time_s"] = time.perf_counter() - start
         _write_metrics(out, metrics)
@@ -186,17 +186,17 @@ def _run_cases(
                 file=sys.stderr,
                 flush=True,
             )
-    labels = {k: c["label"] or k for k, c in scenario["cases"].items()}
+    labels = {k: c.label or k for k, c in scenario.cases.items()}
     # Fig. 2 compares the reference with and without the observer, as in the paper; the
     # printed-sign case has its own evidence in the report and would swamp the axes.
     plotted = {
         k: r
         for k, r in results.items()
-        if not r.diverged and scenario["cases"][k].get("coupling_sign") != "printed"
+        if not r.diverged and scenario.cases[k].observer.keys.get("coupling_sign") != "printed"
     } or results
     save_figure(joint_positions_figure(plotted, labels), out, "fig2_joint_positions")
     observed = [
-        k for k in results if scenario["cases"][k]["observer"] != "none" and not results[k].diverged
+        k for k in results if scenario.cases[k].observer.kind != "none" and not results[k].diverged
     ]
     if observed:
         main = observed[0]

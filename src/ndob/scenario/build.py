@@ -1,4 +1,4 @@
-"""Turn a validated scenario dict into the objects of one case, and run cases.
+"""Turn a `Scenario` (`ndob.scenario.spec`) into the objects of one case, and run cases.
 
 The plant and the controller always get *separate* model objects, built from their own
 sections, so that model mismatch is a one-line change in the file.
@@ -7,7 +7,7 @@ sections, so that model mismatch is a one-line change in the file.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -21,18 +21,16 @@ from ndob.errors import ConfigError, NdobError, SimulationDiverged
 from ndob.kinds import BuildContext
 from ndob.models.base import Manipulator
 from ndob.results import SimulationResult
-from ndob.scenario.schema import ROBOT
+from ndob.scenario.spec import KindSpec, RobotSpec, Scenario, SimulationSpec, Stages
 from ndob.simulation.plant import RigidBodyPlant
 from ndob.simulation.run import simulate
 from ndob.simulation.settings import SensorNoise, SimulationSettings, check_run_size
 
-#: The [controller] keys that describe its robot model, not its law.
-ROBOT_KEYS = frozenset(ROBOT) | {"backend"}
-
 
 @dataclass(frozen=True)
 class Case:
-    """Everything needed to run one case of a scenario."""
+    """Everything needed to run one case of a scenario (`scenario` and `source` name the
+    scenario and its file in the run's metadata)."""
 
     name: str
     plant: Plant
@@ -41,6 +39,8 @@ class Case:
     settings: SimulationSettings
     mode: str
     path: str
+    scenario: str = ""
+    source: str = "<scenario>"
 
 
 @contextlib.contextmanager
@@ -60,34 +60,34 @@ def _resolve(base_dir: str, value: str) -> str:
     return str(p if p.is_absolute() else Path(base_dir) / p)
 
 
-def build_model(section: dict[str, Any], base_dir: str, where: str) -> Manipulator:
+def build_model(robot: RobotSpec, base_dir: str, where: str) -> Manipulator:
     """The robot model of a [plant] or [controller] section, mismatch applied."""
     from ndob import models
 
     model: Manipulator
     with _context(where):
-        if section["urdf"]:
+        if robot.urdf:
             model = models.from_urdf(
-                _resolve(base_dir, section["urdf"]), tool_frame=section["tool_frame"] or None
+                _resolve(base_dir, robot.urdf), tool_frame=robot.tool_frame or None
             )
-        elif section["mjcf"]:
+        elif robot.mjcf:
             model = models.from_mjcf(
-                _resolve(base_dir, section["mjcf"]), tool_frame=section["tool_frame"] or None
+                _resolve(base_dir, robot.mjcf), tool_frame=robot.tool_frame or None
             )
         else:
-            model = models.load(section["model"])
-    mass, inertia = section["mass_scale"], section["inertia_scale"]
+            model = models.load(robot.model)
+    mass, inertia = robot.mass_scale, robot.inertia_scale
     n = model.n_joints
-    for key in ("mass_scale", "inertia_scale"):
-        _length(where, key, section[key], n)
+    _length(where, "mass_scale", mass, n)
+    _length(where, "inertia_scale", inertia, n)
     if np.any(np.asarray(mass, dtype=float) != 1.0) or np.any(
         np.asarray(inertia, dtype=float) != 1.0
     ):
         with _context(f"{where} mass_scale / inertia_scale"):
             model = models.scaled(model, mass, inertia)
-    if section["payload_mass"]:
+    if robot.payload_mass:
         with _context(f"{where} payload_mass"):
-            model = models.with_payload(model, float(section["payload_mass"]))
+            model = models.with_payload(model, float(robot.payload_mass))
     return model
 
 
@@ -104,12 +104,6 @@ def _length(where: str, key: str, value: Any, n: int) -> None:
         )
 
 
-def _registry(scenario: dict[str, Any]) -> Any:
-    from ndob.registry import with_plugins
-
-    return scenario.get("registry") or with_plugins()
-
-
 def build_kind(registry: Any, role: str, spec: dict[str, Any], key: str, ctx: BuildContext) -> Any:
     """The component of kind `spec[key]` of `role`, built by its kind (which checks its keys);
     errors are `ConfigError`s that start with `ctx.where`."""
@@ -119,17 +113,18 @@ def build_kind(registry: Any, role: str, spec: dict[str, Any], key: str, ctx: Bu
 
 
 def build_reference(
-    spec: dict[str, Any], n: int, where: str = "[reference]", registry: Any = None
+    spec: KindSpec, n: int, where: str = "[reference]", registry: Any = None
 ) -> Reference:
     """The reference of a [reference] section for an n-joint robot (scalars broadcast)."""
     from ndob.registry import default
 
     ctx = BuildContext(n=n, model=None, control_period=0.0, where=where)
-    return build_kind(registry or default(), "reference", spec, "kind", ctx)  # type: ignore[no-any-return]
+    table = spec.table("kind")
+    return build_kind(registry or default(), "reference", table, "kind", ctx)  # type: ignore[no-any-return]
 
 
 def build_disturbance(
-    terms: list[dict[str, Any]],
+    terms: Sequence[KindSpec],
     model: Manipulator,
     source: str = "<scenario>",
     registry: Any = None,
@@ -138,89 +133,76 @@ def build_disturbance(
     from ndob.registry import default
 
     built = []
-    for i, spec in enumerate(terms):
-        where = f"{source} [[disturbance]] #{i + 1} ({spec['kind']})"
+    for i, term in enumerate(terms):
+        where = f"{source} [[disturbance]] #{i + 1} ({term.kind})"
         ctx = BuildContext(n=model.n_joints, model=model, control_period=0.0, where=where)
-        built.append(build_kind(registry or default(), "disturbance", spec, "kind", ctx))
+        table = term.table("kind")
+        built.append(build_kind(registry or default(), "disturbance", table, "kind", ctx))
     return total(built)
 
 
-def law_spec(scenario: dict[str, Any], name: str) -> dict[str, Any]:
-    """The law's keys for case `name`: the [controller]'s, with the case's overrides."""
-    ctrl, case = scenario["controller"], scenario["cases"][name]
-    spec = {k: v for k, v in ctrl.items() if k not in ROBOT_KEYS}
-    for key in spec:
-        if key != "law" and key in case and case[key] != []:
-            spec[key] = case[key]
-    return spec
-
-
-def case_gains(scenario: dict[str, Any], name: str) -> tuple[Any, Any]:
-    """(K_p, K_v) of case `name`: its own when it sets them, else the [controller]'s."""
-    spec = law_spec(scenario, name)
-    return spec.get("kp"), spec.get("kv")
-
-
-def build_case(scenario: dict[str, Any], name: str) -> Case:
+def build_case(scenario: Scenario, name: str) -> Case:
     """The plant, controller, reference and settings of case `name`."""
-    source = scenario["source"]
-    if name not in scenario["cases"]:
-        raise ConfigError(f"{source}: no case {name!r}; cases are {', '.join(scenario['cases'])}")
-    case = scenario["cases"][name]
-    base = scenario.get("base_dir", ".")
-    sim, noise = scenario["simulation"], scenario["noise"]
-    plant_model = build_model(scenario["plant"], base, f"{source} [plant]")
-    ctrl_model = build_model(scenario["controller"], base, f"{source} [controller]")
+    source = scenario.source
+    case = scenario.case(name)
+    base = scenario.base_dir
+    sim, noise = scenario.simulation, scenario.noise
+    plant_model = build_model(scenario.plant, base, f"{source} [plant]")
+    ctrl_model = build_model(scenario.controller, base, f"{source} [controller]")
     n = plant_model.n_joints
     if ctrl_model.n_joints != n:
         raise ConfigError(
             f"{source}: the plant model has {n} joints but the controller model has "
             f"{ctrl_model.n_joints}"
         )
-    registry = _registry(scenario)
-    reference = build_reference(scenario["reference"], n, f"{source} [reference]", registry)
-    disturbance = build_disturbance(scenario["disturbance"], plant_model, source, registry)
-    plant = build_plant(scenario["plant"], plant_model, disturbance, sim, base, source)
+    registry = scenario.kinds()
+    reference = build_reference(scenario.reference, n, f"{source} [reference]", registry)
+    disturbance = build_disturbance(scenario.disturbance, plant_model, source, registry)
+    plant = build_plant(scenario.plant, plant_model, disturbance, sim, base, source)
     where = f"{source} [cases.{name}]"
-    spec = law_spec(scenario, name)
-    overridden = any(case.get(k, []) != [] for k in spec if k != "law")
     ctx = BuildContext(
         n=n,
         model=ctrl_model,
-        control_period=sim["control_period"],
-        where=where if overridden else f"{source} [controller]",
+        control_period=sim.control_period,
+        where=where if case.law_keys else f"{source} [controller]",
     )
-    law = build_kind(registry, "law", spec, "law", ctx)
-    observer = build_kind(registry, "observer", case, "observer", replace(ctx, where=where))
+    law = build_kind(registry, "law", scenario.law_for(name).table("law"), "law", ctx)
+    observer = build_kind(
+        registry, "observer", case.observer.table("observer"), "observer", replace(ctx, where=where)
+    )
     with _context(where):
         controller = DisturbanceCompensated(law, observer)
-    limit = sim["torque_limit"]
+    limit = sim.torque_limit
     _length(_limit_origin(scenario), "torque_limit", limit, n)
-    sensing, actuation = build_stages(scenario, plant_model, registry)
-    for key in ("position_std", "velocity_std"):
-        _length(f"{source} [noise]", key, noise[key], n)
+    sensing, actuation = build_stages(
+        scenario.sensing, scenario.actuation, plant_model, registry, source
+    )
+    _length(f"{source} [noise]", "position_std", noise.position_std, n)
+    _length(f"{source} [noise]", "velocity_std", noise.velocity_std, n)
     with _context(f"{source} [simulation]"):
         settings = SimulationSettings(
-            duration=sim["duration"],
-            control_period=sim["control_period"],
+            duration=sim.duration,
+            control_period=sim.control_period,
             noise=SensorNoise(
-                _tuple(noise["position_std"]), _tuple(noise["velocity_std"]), int(noise["seed"])
+                _tuple(noise.position_std), _tuple(noise.velocity_std), int(noise.seed)
             ),
             torque_limit=None if limit == [] else _tuple(limit),
-            state_bound=sim["state_bound"],
+            state_bound=sim.state_bound,
             sensing=sensing,
             actuation=actuation,
-            observer_torque=sim["observer_torque"],
+            observer_torque=sim.observer_torque,
         )
         if isinstance(plant, RigidBodyPlant):
             check_run_size(settings, n, plant.step)
     if not isinstance(plant, RigidBodyPlant):
         _check_mujoco_plant(scenario, plant, settings, n, registry)
-    return Case(name, plant, controller, reference, settings, sim["mode"], sim["path"])
+    return Case(
+        name, plant, controller, reference, settings, sim.mode, sim.path, scenario.name, source
+    )
 
 
 def _check_mujoco_plant(
-    scenario: dict[str, Any], plant: Any, settings: SimulationSettings, n: int, registry: Any
+    scenario: Scenario, plant: Any, settings: SimulationSettings, n: int, registry: Any
 ) -> None:
     """What `simulate` would refuse about a MuJoCo plant, refused here naming the keys: its
     step (`timestep`, or `plant_step` when timestep = 0) against the control period, and
@@ -228,15 +210,15 @@ def _check_mujoco_plant(
     from ndob.disturbances.base import terms_of
     from ndob.engine.spec import _check_plant_hooks
 
-    source = scenario["source"]
-    if scenario["plant"]["timestep"]:
+    source = scenario.source
+    if scenario.plant.timestep:
         where, name = f"{source} [plant]", "timestep"
     else:
         where, name = f"{source} [simulation]", "plant_step"
     with _context(where):
         check_run_size(settings, n, plant.step, name)
-    for i, spec in enumerate(scenario["disturbance"]):
-        at = f"{source} [[disturbance]] #{i + 1} ({spec['kind']})"
+    for i, spec in enumerate(scenario.disturbance):
+        at = f"{source} [[disturbance]] #{i + 1} ({spec.kind})"
         for term in terms_of(build_disturbance([spec], plant.model, source, registry)):
             try:
                 _check_plant_hooks(term, plant)
@@ -249,32 +231,25 @@ def _check_mujoco_plant(
 
 
 def build_stages(
-    scenario: dict[str, Any], model: Any, registry: Any = None
+    sensing: Stages, actuation: Stages, model: Any, registry: Any, source: str = "<scenario>"
 ) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
     """The enabled stages of [sensing] and [actuation] for the plant's `model`."""
     from ndob.sensing.presets import build_stages as build
 
-    source = scenario["source"]
-    out = []
-    for side in ("sensing", "actuation"):
-        section = scenario.get(side, {})
-        tables = {
-            kind: {k: v for k, v in keys.items() if k != "enabled"}
-            for kind, keys in section.items()
-            if kind != "preset" and keys.get("enabled", True)
-        }
-        out.append(build(side, tables, model, registry or _registry(scenario), source))
-    return out[0], out[1]
+    return (
+        build("sensing", sensing.enabled(), model, registry, source),
+        build("actuation", actuation.enabled(), model, registry, source),
+    )
 
 
-def _limit_origin(scenario: dict[str, Any]) -> str:
+def _limit_origin(scenario: Scenario) -> str:
     """Where [simulation] torque_limit came from: the file, or an [actuation] preset."""
     from ndob.sensing.presets import PRESETS
 
-    source = scenario["source"]
-    name = scenario.get("actuation", {}).get("preset", "")
+    source = scenario.source
+    name = scenario.actuation.preset
     chosen = PRESETS.get(name)
-    limit = scenario["simulation"]["torque_limit"]
+    limit = scenario.simulation.torque_limit
     if chosen is not None and chosen.torque_limit and list(chosen.torque_limit) == limit:
         return f"{source} [actuation] preset {name!r}"
     return f"{source} [simulation]"
@@ -285,61 +260,49 @@ def _tuple(value: Any) -> Any:
 
 
 def build_plant(
-    section: dict[str, Any],
+    robot: RobotSpec,
     model: Manipulator,
     disturbance: Any,
-    sim: dict[str, Any],
+    sim: SimulationSpec,
     base: str,
     source: str = "<scenario>",
 ) -> Plant:
     where = f"{source} [plant]"
-    if section["backend"] == "mujoco":
+    if robot.backend == "mujoco":
         from ndob.simulation.mujoco_plant import MujocoPlant
 
         options = {
             "disturbance": disturbance,
-            "timestep": section["timestep"] or sim["plant_step"],
-            "friction": section["friction"],
+            "timestep": robot.timestep or sim.plant_step,
+            "friction": robot.friction,
         }
         with _context(where):
-            if section["urdf"]:
+            if robot.urdf:
                 return MujocoPlant.from_urdf(
-                    _resolve(base, section["urdf"]),
-                    tool_frame=section["tool_frame"] or None,
-                    **options,
+                    _resolve(base, robot.urdf), tool_frame=robot.tool_frame or None, **options
                 )
-            if not section["mjcf"]:
+            if not robot.mjcf:
                 raise ConfigError("backend = 'mujoco' needs an mjcf or a urdf file")
-            if section["mjcf"].lower().endswith(".urdf"):
-                raise ConfigError(
-                    f"mjcf = {section['mjcf']!r} is a URDF; give it as urdf = ... instead"
-                )
+            if robot.mjcf.lower().endswith(".urdf"):
+                raise ConfigError(f"mjcf = {robot.mjcf!r} is a URDF; give it as urdf = ... instead")
             return MujocoPlant.from_mjcf(
-                _resolve(base, section["mjcf"]),
-                tool_site_or_body=section["tool_frame"] or None,
-                **options,
+                _resolve(base, robot.mjcf), tool_site_or_body=robot.tool_frame or None, **options
             )
     with _context(where):
-        return RigidBodyPlant(
-            model, disturbance, step=sim["plant_step"], integrator=sim["integrator"]
-        )
+        return RigidBodyPlant(model, disturbance, step=sim.plant_step, integrator=sim.integrator)
 
 
-def run_case(scenario: dict[str, Any], name: str) -> SimulationResult:
+def run_case(scenario: Scenario, name: str) -> SimulationResult:
     """Build and run one case; a diverged run returns its partial result flagged `diverged`."""
-    return run_built(scenario, build_case(scenario, name))
+    return run_built(build_case(scenario, name))
 
 
-def run_built(scenario: dict[str, Any], case: Case) -> SimulationResult:
+def run_built(case: Case) -> SimulationResult:
     """Run a built case; a diverged run returns its partial result flagged `diverged`.
 
     A case predicted unstable by a sampled-data check runs anyway (`unstable="run"`): a
     study reports it as diverged, with the prediction, and its other cases still run."""
-    meta = {
-        "scenario": scenario["scenario"]["name"],
-        "case": case.name,
-        "source": scenario["source"],
-    }
+    meta = {"scenario": case.scenario, "case": case.name, "source": case.source}
     try:
         return simulate(
             case.plant,

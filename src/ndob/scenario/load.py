@@ -1,4 +1,5 @@
-"""Load and validate scenario files (TOML) into a fully populated, plain-data dict.
+"""Load and validate scenario files (TOML) into a `Scenario` (`ndob.scenario.spec`), every
+default filled in.
 
 Every error is a `ConfigError` that names the file and the key (see `ndob.fields`
 for the rules per value). What needs the robot (one entry per joint, gains that must be
@@ -9,6 +10,7 @@ symmetric positive definite, files a model refers to) is checked when a case is 
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +20,7 @@ from ndob.fields import fill, text
 from ndob.io.files import check_name
 from ndob.scenario import schema
 from ndob.scenario.distributions import check_entries
+from ndob.scenario.spec import Scenario
 
 SECTIONS = (
     "scenario",
@@ -45,14 +48,18 @@ def _kind(
     return fill(where, {key: name, **table}, spec)
 
 
-def validate(
-    raw: dict[str, Any], source: str = "<scenario>", registry: Any = None
-) -> dict[str, Any]:
-    """Check a parsed scenario and return it with every default filled in.
+def validate(raw: dict[str, Any], source: str = "<scenario>", registry: Any = None) -> Scenario:
+    """Check a parsed scenario (a TOML table) and read it, every default filled in, into a
+    `Scenario` (`ndob.scenario.spec`).
 
     `registry` (default: ndob's kinds and the `ndob.kinds` plugins) names the kinds the
-    file may use; a non-default one is kept in the result under "registry".
+    file may use; a non-default one is kept in the result (`Scenario.registry`).
     """
+    return Scenario.from_dict(_validated(raw, source, registry))
+
+
+def _validated(raw: dict[str, Any], source: str, registry: Any) -> dict[str, Any]:
+    """The checked, filled scenario data, in the layout of the file (`Scenario.to_dict`)."""
     from ndob.registry import with_plugins
 
     registry = registry or with_plugins()
@@ -222,16 +229,16 @@ def _cross_checks(sc: dict[str, Any], source: str) -> None:
                 )
 
 
-def load_scenario(path: str | Path, registry: Any = None) -> dict[str, Any]:
-    """Read, validate and fill a scenario file. Errors name the file and the key.
+def load_scenario(path: str | Path, registry: Any = None) -> Scenario:
+    """Read, validate and fill a scenario file into a `Scenario`, once: building, studies,
+    sweeps and comparisons take it. Errors name the file and the key.
 
     `registry`: the kinds the file may use (default: ndob's and the plugins').
     """
     file = Path(path)
     raw = read_toml(file, "scenario file")
     scenario = validate(raw, str(file), registry)
-    scenario["base_dir"] = str(file.resolve().parent)
-    return scenario
+    return replace(scenario, base_dir=str(file.resolve().parent))
 
 
 def bundled_scenario(name: str) -> Path:

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TextIO
 
 import pandas as pd
 
 from ndob.errors import NdobError
+from ndob.scenario.spec import Scenario
 from ndob.sweep.design import Design, check_memory, fingerprint, parse_design
 from ndob.sweep.executors import make_executor
 from ndob.sweep.progress import Progress
@@ -31,7 +32,7 @@ from ndob.sweep.store import SweepStore, table_schema
 
 
 def chunk_tasks(
-    scenario: dict[str, Any], design: Design, todo: list[int], names: tuple[str, ...]
+    scenario: Scenario, design: Design, todo: list[int], names: tuple[str, ...]
 ) -> list[ChunkTask]:
     """The samples still to run, in chunks of `design.chunk_size`."""
     size = design.chunk_size
@@ -41,7 +42,7 @@ def chunk_tasks(
     ]
 
 
-def _fill_missing_timeseries(store: SweepStore, scenario: dict[str, Any], design: Design) -> None:
+def _fill_missing_timeseries(store: SweepStore, scenario: Scenario, design: Design) -> None:
     """Kept samples whose time series are missing (keep list changed on a resume)."""
     from ndob.scenario.build import run_case
 
@@ -57,7 +58,7 @@ def _fill_missing_timeseries(store: SweepStore, scenario: dict[str, Any], design
 
 
 def run_sweep(
-    scenario_or_path: dict[str, Any] | str | Path,
+    scenario_or_path: Scenario | str | Path,
     out_dir: str | Path,
     executor: str = "local",
     workers: int | None = None,
@@ -81,15 +82,13 @@ def run_sweep(
     scenario = as_scenario(scenario_or_path)
     design = parse_design(scenario, samples)
     names = nominal_joint_names(scenario, design)
-    check_memory(
-        design, f"{scenario.get('source', '<scenario>')} [sweep]", len(metric_columns(names))
-    )
+    check_memory(design, f"{scenario.source} [sweep]", len(metric_columns(names)))
     store = SweepStore(out_dir, table_schema(design, names))
     runner = make_executor(executor, workers, scheduler, dask_local)
     with store.locked():
         header = {
-            "scenario": scenario["scenario"]["name"],
-            "source": scenario.get("source"),
+            "scenario": scenario.name,
+            "source": scenario.source,
             "design": design.identity(),
             "joint_names": list(names),
             "columns": store.schema.names,

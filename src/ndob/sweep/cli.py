@@ -53,7 +53,7 @@ def run_from_cli(args: argparse.Namespace) -> int:
 
     options = executor_options(args)
     scenario = load_scenario(args.scenario)
-    out = out_argument(args.out, Path("out") / f"{scenario['scenario']['name']}_sweep")
+    out = out_argument(args.out, Path("out") / f"{scenario.name}_sweep")
     table = run_sweep(
         scenario,
         out,

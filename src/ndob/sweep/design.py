@@ -17,7 +17,7 @@
     "controller.kp" = [9.0, 16.0, 25.0]
     "cases.dob.gamma" = [2.0, 5.0, 10.0]
 
-**Parameter paths** address the validated scenario dict: `SECTION.KEY` for `simulation`,
+**Parameter paths** address the scenario's data (`Scenario.to_dict`): `SECTION.KEY` for `simulation`,
 `noise`, `plant`, `controller` and `reference`; `disturbance.INDEX.KEY` for the INDEX-th
 (from 0) `[[disturbance]]` table; `cases.NAME.KEY` for one case; `sensing.STAGE.KEY` and
 `actuation.STAGE.KEY` for a stage the scenario has (`"sensing.encoder.counts_per_revolution"
@@ -44,13 +44,14 @@ import copy
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from ndob.errors import ConfigError
 from ndob.scenario.distributions import Distribution, entry_spec
+from ndob.scenario.spec import Scenario
 
 SECTIONS = ("simulation", "noise", "plant", "controller", "reference")
 STAGE_SIDES = ("sensing", "actuation")
@@ -117,26 +118,29 @@ class Design:
         }
 
 
-def fingerprint(scenario: dict[str, Any], design: Design) -> str:
-    """SHA-256 of the scenario (minus its location and `[sweep]`) and the design's identity.
+def fingerprint(scenario: Scenario, design: Design) -> str:
+    """SHA-256 of the scenario's data (minus its location and `[sweep]`) and the design's
+    identity.
 
     A resumed sweep must have the same fingerprint; the sample count may differ.
     """
-    body = {k: v for k, v in scenario.items() if k not in ("source", "base_dir", "sweep")}
+    data = scenario.to_dict()
+    body = {k: v for k, v in data.items() if k not in ("source", "base_dir", "sweep")}
     text = json.dumps({"scenario": body, "design": design.identity()}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, str]:
-    """(the dict holding the value, its key), or a `ConfigError` naming the bad part."""
+def split_path(data: dict[str, Any], path: str, where: str) -> tuple[Any, str]:
+    """(the dict holding the value, its key) in scenario data (`Scenario.to_dict`), or a
+    `ConfigError` naming the bad part."""
     parts = path.split(".")
     head = parts[0]
     bad = f"{where}: unknown parameter path {path!r}"
     if head in SECTIONS and len(parts) == 2:
-        table, key = scenario[head], parts[1]
+        table, key = data[head], parts[1]
         label = f"[{head}]"
     elif head == "disturbance" and len(parts) == 3:
-        terms = scenario["disturbance"]
+        terms = data["disturbance"]
         if not parts[1].isdigit() or int(parts[1]) >= len(terms):
             raise ConfigError(
                 f"{bad}: the scenario has {len(terms)} [[disturbance]] tables (0-based)"
@@ -144,20 +148,18 @@ def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, st
         table, key = terms[int(parts[1])], parts[2]
         label = f"[[disturbance]] {parts[1]} ({table['kind']})"
     elif head == "cases" and len(parts) == 3:
-        if parts[1] not in scenario["cases"]:
-            raise ConfigError(
-                f"{bad}: no case {parts[1]!r}; cases are {', '.join(scenario['cases'])}"
-            )
-        table, key = scenario["cases"][parts[1]], parts[2]
+        if parts[1] not in data["cases"]:
+            raise ConfigError(f"{bad}: no case {parts[1]!r}; cases are {', '.join(data['cases'])}")
+        table, key = data["cases"][parts[1]], parts[2]
         label = f"[cases.{parts[1]}]"
     elif head in STAGE_SIDES and len(parts) == 3:
-        stages = [k for k in scenario.get(head, {}) if k != "preset"]
+        stages = [k for k in data.get(head, {}) if k != "preset"]
         if parts[1] not in stages:
             raise ConfigError(
                 f"{bad}: no [{head}.{parts[1]}] stage in the scenario; its stages are "
                 f"{', '.join(stages) or 'none'} (give the table, then sweep its keys)"
             )
-        table, key = scenario[head][parts[1]], parts[2]
+        table, key = data[head][parts[1]], parts[2]
         label = f"[{head}.{parts[1]}]"
     else:
         raise ConfigError(
@@ -173,23 +175,23 @@ def split_path(scenario: dict[str, Any], path: str, where: str) -> tuple[Any, st
     return table, key
 
 
-def get_path(scenario: dict[str, Any], path: str) -> Any:
+def get_path(data: dict[str, Any], path: str) -> Any:
     """The value at `path` (see module docs)."""
-    table, key = split_path(scenario, path, "[sweep]")
+    table, key = split_path(data, path, "[sweep]")
     return table[key]
 
 
-def set_path(scenario: dict[str, Any], path: str, value: Any) -> None:
+def set_path(data: dict[str, Any], path: str, value: Any) -> None:
     """Set the value at `path` in place."""
-    table, key = split_path(scenario, path, "[sweep]")
+    table, key = split_path(data, path, "[sweep]")
     table[key] = value
 
 
-def _distribution(scenario: dict[str, Any], path: str, entry: Any) -> Distribution:
+def _distribution(data: dict[str, Any], path: str, entry: Any) -> Distribution:
     where = f"[sweep.parameters] {path!r}"
     spec = entry_spec(path, entry)
     size = spec.size
-    nominal = get_path(scenario, path)
+    nominal = get_path(data, path)
     if isinstance(nominal, str) or (isinstance(nominal, list) and not _numeric(nominal)):
         raise ConfigError(f"{where}: the value {nominal!r} is not numeric; use [sweep.grid] for it")
     if spec.scale:
@@ -219,9 +221,9 @@ def _kind(value: Any) -> str | None:
     return "list" if isinstance(value, list) and _numeric(value) else None
 
 
-def _axis(scenario: dict[str, Any], path: str, values: Any) -> GridAxis:
+def _axis(data: dict[str, Any], path: str, values: Any) -> GridAxis:
     where = f"[sweep.grid] {path!r}"
-    get_path(scenario, path)
+    get_path(data, path)
     if not isinstance(values, list) or not values:
         raise ConfigError(f"{where} must be a non-empty list of values, got {values!r}")
     kinds = {_kind(v) for v in values}
@@ -230,44 +232,45 @@ def _axis(scenario: dict[str, Any], path: str, values: Any) -> GridAxis:
     if isinstance(values[0], list) and len({len(v) for v in values}) > 1:
         raise ConfigError(f"{where}: list values must all have the same length")
     for value in values:
-        trial = copy.deepcopy(scenario)
+        trial = copy.deepcopy(data)
         set_path(trial, path, value)
         revalidate(trial)
     return GridAxis(path, tuple(values))
 
 
-def revalidate(scenario: dict[str, Any]) -> dict[str, Any]:
-    """`ndob.scenario.validate` again after values were set (types, ranges, cross checks)."""
+def revalidate(data: dict[str, Any]) -> Scenario:
+    """Scenario data (`Scenario.to_dict`) in which values were set, validated again (types,
+    ranges, cross checks) into a `Scenario`."""
     from ndob.scenario.load import validate
 
-    raw = {k: v for k, v in scenario.items() if k not in ("source", "base_dir", "registry")}
-    out = validate(raw, scenario.get("source", "<scenario>"), scenario.get("registry"))
-    if "base_dir" in scenario:
-        out["base_dir"] = scenario["base_dir"]
+    raw = {k: v for k, v in data.items() if k not in ("source", "base_dir", "registry")}
+    out = validate(raw, data.get("source", "<scenario>"), data.get("registry"))
+    if "base_dir" in data:
+        out = replace(out, base_dir=data["base_dir"])
     return out
 
 
-def parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design:
+def parse_design(scenario: Scenario, samples: int | None = None) -> Design:
     """The `[sweep]` design of a loaded scenario; `samples` overrides `[sweep] samples`.
 
     Every error names the scenario file.
     """
-    source = str(scenario.get("source", "<scenario>"))
+    source = scenario.source
     try:
-        return _parse_design(scenario, samples)
+        return _parse_design(scenario.to_dict(), samples)
     except ConfigError as exc:
         if source in str(exc):
             raise
         raise ConfigError(f"{source}: {exc}") from None
 
 
-def _parse_design(scenario: dict[str, Any], samples: int | None = None) -> Design:
-    source = scenario.get("source", "<scenario>")
-    if "sweep" not in scenario:
+def _parse_design(data: dict[str, Any], samples: int | None = None) -> Design:
+    source = data.get("source", "<scenario>")
+    if "sweep" not in data:
         raise ConfigError(
             f"{source}: no [sweep] section; add one to run a sweep (see ndob.sweep.design)"
         )
-    sweep = scenario["sweep"]
+    sweep = data["sweep"]
     where = f"{source} [sweep]"
     for key in ("seed", "chunk_size", "samples"):
         if isinstance(sweep[key], bool) or not isinstance(sweep[key], int):
@@ -276,8 +279,8 @@ def _parse_design(scenario: dict[str, Any], samples: int | None = None) -> Desig
         raise ConfigError(f"{where}: seed must be non-negative, got {sweep['seed']}")
     if sweep["chunk_size"] < 1:
         raise ConfigError(f"{where}: chunk_size must be at least 1, got {sweep['chunk_size']}")
-    parameters = tuple(_distribution(scenario, p, e) for p, e in sweep["parameters"].items())
-    grid = tuple(_axis(scenario, p, v) for p, v in sweep["grid"].items())
+    parameters = tuple(_distribution(data, p, e) for p, e in sweep["parameters"].items())
+    grid = tuple(_axis(data, p, v) for p, v in sweep["grid"].items())
     clash = {p.path for p in parameters} & {a.path for a in grid}
     if clash:
         raise ConfigError(f"{where}: {sorted(clash)[0]!r} is both in parameters and in grid")
@@ -290,12 +293,10 @@ def _parse_design(scenario: dict[str, Any], samples: int | None = None) -> Desig
             "(set [sweep] samples or pass --samples)"
         )
     draws = max(draws, 1)
-    cases = tuple(sweep["cases"]) or tuple(scenario["cases"])
+    cases = tuple(sweep["cases"]) or tuple(data["cases"])
     for name in cases:
-        if name not in scenario["cases"]:
-            raise ConfigError(
-                f"{where}: no case {name!r}; cases are {', '.join(scenario['cases'])}"
-            )
+        if name not in data["cases"]:
+            raise ConfigError(f"{where}: no case {name!r}; cases are {', '.join(data['cases'])}")
     if len(set(cases)) != len(cases):
         raise ConfigError(f"{where}: cases lists a case twice: {list(cases)}")
     design = Design(int(sweep["seed"]), draws, parameters, grid, cases, (), sweep["chunk_size"])
@@ -308,7 +309,7 @@ def _parse_design(scenario: dict[str, Any], samples: int | None = None) -> Desig
     design = Design(design.seed, draws, parameters, grid, cases, kept, design.chunk_size)
     check_memory(design, where)
     for p in parameters:
-        _check_size(scenario, p)
+        _check_size(data, p)
     return design
 
 
@@ -332,13 +333,13 @@ def check_memory(design: Design, where: str, metric_columns: int = 0) -> None:
     )
 
 
-def _check_size(scenario: dict[str, Any], p: Distribution) -> None:
+def _check_size(data: dict[str, Any], p: Distribution) -> None:
     """A `size` the swept key cannot take is refused up front: its nominal value's first
     entry repeated `size` times is validated like a grid value (the key's own rules)."""
     if p.size is None:
         return
     try:
-        flat = np.ravel(np.asarray(get_path(scenario, p.path), dtype=float))
+        flat = np.ravel(np.asarray(get_path(data, p.path), dtype=float))
     except ValueError:  # a ragged nominal: no one entry to copy
         return
     if flat.size in (0, p.size):
@@ -346,10 +347,10 @@ def _check_size(scenario: dict[str, Any], p: Distribution) -> None:
     from ndob.errors import NdobError
     from ndob.scenario.build import build_case
 
-    trial = copy.deepcopy(scenario)
+    trial = copy.deepcopy(data)
     set_path(trial, p.path, [float(flat[0])] * p.size)
     parts = p.path.split(".")
-    case = parts[1] if parts[0] == "cases" else next(iter(scenario["cases"]))
+    case = parts[1] if parts[0] == "cases" else next(iter(data["cases"]))
     try:  # validated, then built: only the robot knows how many joints a vector needs
         build_case(revalidate(trial), case)
     except NdobError as exc:

@@ -30,6 +30,7 @@ from ndob.io.figures import save_figure
 from ndob.io.files import OutputFolder
 from ndob.models.base import JointKind, joint_units
 from ndob.results import SimulationResult
+from ndob.scenario.spec import Scenario
 from ndob.sweep.design import Design
 from ndob.sweep.summary import joint_columns, totals
 
@@ -159,7 +160,7 @@ def grid_heatmap(table: pd.DataFrame, design: Design, metric: str = "steady_stat
 
 
 def band_runs(
-    out_dir: str | Path, scenario: dict[str, Any], design: Design
+    out_dir: str | Path, scenario: Scenario, design: Design
 ) -> dict[str, list[SimulationResult]]:
     """Kept series, or, when fewer than `MIN_BAND_RUNS` per case, the first samples rerun."""
     from ndob.scenario.build import run_case
@@ -186,7 +187,7 @@ def band_runs(
 
 
 def write_figures(
-    out_dir: str | Path, table: pd.DataFrame, scenario: dict[str, Any], design: Design
+    out_dir: str | Path, table: pd.DataFrame, scenario: Scenario, design: Design
 ) -> list[Path]:
     """Write the figures that apply to `OUT/figures/` (PNG); return their paths."""
     folder = OutputFolder.create(out_dir).sub("figures")
@@ -198,7 +199,7 @@ def write_figures(
     runs = band_runs(out_dir, scenario, design)
     if runs:
         save(
-            error_bands(runs, f"{scenario['scenario']['name']}: tracking error across samples"),
+            error_bands(runs, f"{scenario.name}: tracking error across samples"),
             "error_bands",
         )
     for metric in ("steady_state_error", "rms_error", "max_error", "control_effort"):

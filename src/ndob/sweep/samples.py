@@ -32,6 +32,7 @@ from ndob.analysis.metrics import METRIC_NAMES, compute_metrics
 from ndob.errors import ConfigError, NdobError
 from ndob.results import SimulationResult
 from ndob.scenario.build import build_case, run_case
+from ndob.scenario.spec import Scenario
 from ndob.sweep.design import Design, get_path, parse_design, revalidate, set_path
 
 METRICS = METRIC_NAMES
@@ -65,16 +66,17 @@ def sample_values(design: Design, i: int) -> dict[str, Any]:
     return out
 
 
-def sample_scenario(scenario: dict[str, Any], design: Design, i: int) -> dict[str, Any]:
+def sample_scenario(scenario: Scenario, design: Design, i: int) -> Scenario:
     """The scenario of sample i, validated again (raises `ConfigError` for a bad value)."""
-    out = copy.deepcopy(scenario)
+    base = scenario.to_dict()
+    out = copy.deepcopy(base)
     for path, value in design.grid_point(i).items():
         set_path(out, path, copy.deepcopy(value))
     draws = sample_draws(design, i)
     for p in design.parameters:
         drawn = draws[p.path]
         if p.scale:
-            nominal = get_path(scenario, p.path)
+            nominal = get_path(base, p.path)
             product = np.asarray(nominal, dtype=float) * np.asarray(drawn, dtype=float)
             drawn = product.tolist()
         set_path(out, p.path, drawn)
@@ -98,7 +100,7 @@ def _failed_values(joint_names: Sequence[str]) -> dict[str, float]:
 class ChunkTask:
     """A chunk of samples to evaluate: plain, picklable data for any executor."""
 
-    scenario: dict[str, Any]
+    scenario: Scenario
     design: Design
     indices: tuple[int, ...]
     joint_names: tuple[str, ...]
@@ -115,13 +117,13 @@ class ChunkResult:
     seconds: float = 0.0
 
 
-def _compiled_item(scenario: dict[str, Any], case_name: str) -> Any:
+def _compiled_item(scenario: Scenario, case_name: str) -> Any:
     """The packed loop of a case, or None when it must take the Python route."""
     from ndob.engine.spec import pack_loop
     from ndob.simulation.plant import RigidBodyPlant
 
-    sim = scenario["simulation"]
-    if sim["path"] == "python" or sim["mode"] != "sampled":
+    sim = scenario.simulation
+    if sim.path == "python" or sim.mode != "sampled":
         return None
     case = build_case(scenario, case_name)
     spec = pack_loop(case.plant, case.controller, case.reference, case.settings, unstable="run")
@@ -130,7 +132,7 @@ def _compiled_item(scenario: dict[str, Any], case_name: str) -> Any:
     if why is None and not (isinstance(plant, RigidBodyPlant) and plant.integrator == "rk4"):
         why = "the plant is integrated from Python (MuJoCo or solve_ivp)"
     if why is not None:
-        if sim["path"] == "compiled":
+        if sim.path == "compiled":
             raise ConfigError(f"the compiled path cannot run case {case_name!r}: {why}")
         return None
     return spec
@@ -142,7 +144,7 @@ def evaluate_chunk(task: ChunkTask) -> ChunkResult:
     design, names = task.design, task.joint_names
     rows: dict[tuple[int, str], Row] = {}
     batch: list[tuple[int, str, Any]] = []
-    scenarios: dict[int, dict[str, Any]] = {}
+    scenarios: dict[int, Scenario] = {}
     for i in task.indices:
         base: Row = {"sample": i, **sample_values(design, i)}
         try:
@@ -178,7 +180,7 @@ def evaluate_chunk(task: ChunkTask) -> ChunkResult:
 def _run_batch(
     batch: list[tuple[int, str, Any]],
     rows: dict[tuple[int, str], Row],
-    scenarios: dict[int, dict[str, Any]],
+    scenarios: dict[int, Scenario],
     names: tuple[str, ...],
     threads: int | None,
 ) -> None:
@@ -224,7 +226,7 @@ def _row(
     }
 
 
-def nominal_joint_names(scenario: dict[str, Any], design: Design) -> tuple[str, ...]:
+def nominal_joint_names(scenario: Scenario, design: Design) -> tuple[str, ...]:
     """Joint names of the nominal plant; building every case also checks the scenario once."""
     names: tuple[str, ...] = ()
     for case in design.cases:
@@ -232,8 +234,9 @@ def nominal_joint_names(scenario: dict[str, Any], design: Design) -> tuple[str, 
     return names
 
 
-def as_scenario(scenario_or_path: dict[str, Any] | str | Path) -> dict[str, Any]:
-    if isinstance(scenario_or_path, dict):
+def as_scenario(scenario_or_path: Scenario | str | Path) -> Scenario:
+    """A loaded scenario as it is; a path loaded."""
+    if isinstance(scenario_or_path, Scenario):
         return scenario_or_path
     from ndob.scenario import load_scenario
 
@@ -241,7 +244,7 @@ def as_scenario(scenario_or_path: dict[str, Any] | str | Path) -> dict[str, Any]
 
 
 def rerun_sample(
-    scenario: dict[str, Any] | str | Path, i: int, samples: int | None = None
+    scenario: Scenario | str | Path, i: int, samples: int | None = None
 ) -> dict[str, Row]:
     """Sample i evaluated alone: {case: row}, the same numbers as its rows of the table.
 
