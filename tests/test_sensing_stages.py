@@ -635,7 +635,7 @@ samples = 2
 enabled = false
 """
     sc = load_scenario(write(tmp_path, text))
-    assert revalidate(sc)["actuation"] == sc["actuation"]  # validates again to itself
+    assert revalidate(sc.to_dict()) == sc  # validates again to itself
     case = build_case(sc, "ctc")
     s = case.settings
     assert s.control_period == 1e-3 and s.torque_limit == (87.0,) * 4 + (12.0,) * 3
@@ -645,7 +645,7 @@ enabled = false
     )
     assert s.actuation == (CommandLowPass(50.0, "backward_euler"), CommandDelay(2))
     ur = load_scenario(write(tmp_path, '[sensing]\npreset = "ur_cb3"\n'))
-    assert ur["simulation"]["control_period"] == 8e-3
+    assert ur.simulation.control_period == 8e-3
 
 
 @pytest.mark.parametrize(
@@ -876,7 +876,7 @@ def test_the_compare_report_and_the_run_record_say_which_stages_ran() -> None:
     case's own stages; a run's metadata keeps only the fields its estimator reads."""
     from ndob.compare.design import parse_design
     from ndob.compare.report import stage_lines
-    from ndob.simulation.run import _stage_record
+    from ndob.simulation.record import _stage_record
 
     scenario = load_scenario(bundled_scenario("panda_realistic"))
     text = "\n".join(stage_lines(scenario, parse_design(scenario)))

@@ -1,6 +1,7 @@
-"""Load and validate scenario files (TOML) into a fully populated, plain-data dict.
+"""Load and validate scenario files (TOML) into a `Scenario` (`ndob.scenario.spec`), every
+default filled in.
 
-Every error is a `ConfigError` that names the file and the key (see `ndob.scenario.fields`
+Every error is a `ConfigError` that names the file and the key (see `ndob.fields`
 for the rules per value). What needs the robot (one entry per joint, gains that must be
 symmetric positive definite, files a model refers to) is checked when a case is built
 (`ndob.scenario.build`), before anything runs.
@@ -9,14 +10,17 @@ symmetric positive definite, files a model refers to) is checked when a case is 
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from ndob._validate import read_toml
 from ndob.errors import ConfigError
+from ndob.fields import fill, text
 from ndob.io.files import check_name
 from ndob.scenario import schema
-from ndob.scenario.fields import Field, refuse_unknown, text
+from ndob.scenario.distributions import check_entries
+from ndob.scenario.spec import Scenario
 
 SECTIONS = (
     "scenario",
@@ -34,22 +38,6 @@ SECTIONS = (
 )
 
 
-def fill(where: str, given: Any, spec: dict[str, Field]) -> dict[str, Any]:
-    """`spec` defaults overridden by `given`; unknown, missing or ill-typed keys fail."""
-    if not isinstance(given, dict):
-        raise ConfigError(f"{where} must be a table, got {given!r:.80}")
-    refuse_unknown(where, given, sorted(spec))
-    out: dict[str, Any] = {}
-    for key, field in spec.items():
-        if key in given:
-            out[key] = field.check(where, key, given[key])
-        elif field.required:
-            raise ConfigError(f"{where}: required key '{key}' is missing")
-        else:
-            out[key] = copy.deepcopy(field.default)
-    return out
-
-
 def _kind(
     where: str, table: Any, key: str, role: str, registry: Any, default: str | None = None
 ) -> dict[str, Any]:
@@ -60,14 +48,18 @@ def _kind(
     return fill(where, {key: name, **table}, spec)
 
 
-def validate(
-    raw: dict[str, Any], source: str = "<scenario>", registry: Any = None
-) -> dict[str, Any]:
-    """Check a parsed scenario and return it with every default filled in.
+def validate(raw: dict[str, Any], source: str = "<scenario>", registry: Any = None) -> Scenario:
+    """Check a parsed scenario (a TOML table) and read it, every default filled in, into a
+    `Scenario` (`ndob.scenario.spec`).
 
     `registry` (default: ndob's kinds and the `ndob.kinds` plugins) names the kinds the
-    file may use; a non-default one is kept in the result under "registry".
+    file may use; a non-default one is kept in the result (`Scenario.registry`).
     """
+    return Scenario.from_dict(_validated(raw, source, registry))
+
+
+def _validated(raw: dict[str, Any], source: str, registry: Any) -> dict[str, Any]:
+    """The checked, filled scenario data, in the layout of the file (`Scenario.to_dict`)."""
     from ndob.registry import with_plugins
 
     registry = registry or with_plugins()
@@ -117,9 +109,7 @@ def validate(
         out["cases"][name] = fill(where, case, {**observer, **schema.CASE_EXTRA, **law_overrides})
     if "sweep" in raw:
         out["sweep"] = fill(f"{source} [sweep]", raw["sweep"], schema.SWEEP)
-        from ndob.sweep.design import check_entries  # the entries' own rules, as `ndob sweep`
-
-        check_entries(out["sweep"]["parameters"], source)
+        check_entries(out["sweep"]["parameters"], source)  # as `ndob sweep` checks them
     if "compare" in raw:  # checked by ndob.compare.design, which knows its structure
         if not isinstance(raw["compare"], dict):
             raise ConfigError(f"{source} [compare] must be a table")
@@ -239,16 +229,16 @@ def _cross_checks(sc: dict[str, Any], source: str) -> None:
                 )
 
 
-def load_scenario(path: str | Path, registry: Any = None) -> dict[str, Any]:
-    """Read, validate and fill a scenario file. Errors name the file and the key.
+def load_scenario(path: str | Path, registry: Any = None) -> Scenario:
+    """Read, validate and fill a scenario file into a `Scenario`, once: building, studies,
+    sweeps and comparisons take it. Errors name the file and the key.
 
     `registry`: the kinds the file may use (default: ndob's and the plugins').
     """
     file = Path(path)
     raw = read_toml(file, "scenario file")
     scenario = validate(raw, str(file), registry)
-    scenario["base_dir"] = str(file.resolve().parent)
-    return scenario
+    return replace(scenario, base_dir=str(file.resolve().parent))
 
 
 def bundled_scenario(name: str) -> Path:
