@@ -18,7 +18,8 @@ test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks studies
 	$(BIN)/ruff format --check src tests benchmarks studies
 	$(BIN)/mypy
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	# one worker per core, each test file in one worker (its loops compile once there)
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto --dist loadfile
 
 lint: $(STAMP)
 	$(BIN)/ruff check --fix src tests benchmarks studies
