@@ -250,6 +250,31 @@ def test_a_loop_calling_a_large_kernel_runs_when_the_kernel_was_compiled_elsewhe
     assert second == first
 
 
+_BATCH_REPORT = """
+import json, sys
+sys.path.insert(0, {tests!r})
+from loop_cases import case
+from ndob import simulate_batch
+names = {names!r}
+batch = simulate_batch([case(name) for name in names], threads=1).to_dicts()
+print(json.dumps({{"errors": [b["error"] for b in batch], "paths": [b["path"] for b in batch]}}))
+"""
+
+
+def test_a_batch_of_two_structures_compiles_their_batch_loops_side_by_side(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Two structures in one batch (a sweep over observer kinds): both `run_many` compile
+    before the first runs, one here and one in a child process (`precompile`), and say so."""
+    names = ["planar2-acceleration-pdg", "planar2-momentum-mismatch"]
+    env = {**os.environ, "NDOB_KERNEL_DIR": str(tmp_path)}
+    env.pop("NDOB_QUIET", None)
+    script = _BATCH_REPORT.format(tests=os.path.dirname(__file__), names=names)
+    out = subprocess.run([sys.executable, "-c", script], env=env, check=True, capture_output=True, text=True)  # fmt: skip
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    assert report == {"errors": [None, None], "paths": ["compiled", "compiled"]}
+    assert len(list(tmp_path.glob("ndob_loop_*.run_many.ok"))) == 2
+    assert "ndob: compiling 2 loop structures for batches side by side" in out.stderr
+
+
 def test_compile_ahead_compiles_structures_side_by_side_for_the_cache(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """Two structures: one compiled in this process, one in a child; every later process
     loads both from the cache and starts no child (the marks say they are compiled)."""

@@ -143,19 +143,22 @@ def ensure_compiled(spec: LoopSpec, module: ModuleType, entry: str) -> None:
     _record(kind, compile_module(path, entry))
 
 
-def precompile(specs: Sequence[LoopSpec], workers: int | None = None) -> int:
-    """Compile the structures of `specs` that are not compiled yet, in parallel (module
-    docs). Returns how many were compiled here or in child processes."""
+def precompile(
+    specs: Sequence[LoopSpec], workers: int | None = None, entry: str = "run_loop"
+) -> int:
+    """Compile `entry` ("run_loop", or "run_many" for batches) of the structures of `specs`
+    that are not compiled yet, in parallel (module docs). Returns how many were compiled
+    here or in child processes."""
     pending: dict[object, Path] = {}
     chosen: list[LoopSpec] = []
     for spec in specs:
         if spec.compiled_reason() is not None:
             continue
         key = spec.structure.key()
-        if key in pending or compose.is_loaded(spec):
+        if key in pending or (entry == "run_loop" and compose.is_loaded(spec)):
             continue
         module = compose.module_file(spec)
-        if not _mark(module, "run_loop").exists():
+        if not _mark(module, entry).exists():
             pending[key] = module
             chosen.append(spec)
     files = list(pending.values())
@@ -165,17 +168,19 @@ def precompile(specs: Sequence[LoopSpec], workers: int | None = None) -> int:
 
     def child(module: Path) -> None:
         subprocess.run(
-            [sys.executable, "-m", "ndob.engine.precompile", str(module), "run_loop"],
+            [sys.executable, "-m", "ndob.engine.precompile", str(module), entry],
             check=False,
             capture_output=True,
         )
 
-    kinds = [family(spec) for spec in chosen]
-    announce(f"{len(files)} loop structures side by side on {count} cores", kinds)
+    suffix = "" if entry == "run_loop" else f" {entry}"
+    kinds = [family(spec) + suffix for spec in chosen]
+    what = "" if entry == "run_loop" else " for batches"
+    announce(f"{len(files)} loop structures{what} side by side on {count} cores", kinds)
     start = time.perf_counter()
     with ThreadPoolExecutor(max_workers=max(1, count - 1)) as pool:
         others = [pool.submit(child, module) for module in files[1:]]
-        compile_module(files[0])
+        compile_module(files[0], entry)
         for job in others:
             job.result()
     per_core = (time.perf_counter() - start) / max(1.0, len(files) / count)

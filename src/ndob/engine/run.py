@@ -120,6 +120,8 @@ def run_batch(specs: Sequence[LoopSpec], threads: int | None = None) -> BatchOut
     groups: dict[Any, list[int]] = {}
     for k, sp in enumerate(specs):
         groups.setdefault(sp.structure.key(), []).append(k)
+    if len(groups) > 1:  # several structures: their batch loops compile side by side
+        precompile.precompile([specs[m[0]] for m in groups.values()], entry="run_many")
     previous = numba.get_num_threads()
     if threads is not None:
         numba.set_num_threads(int(threads))
