@@ -350,15 +350,23 @@ from ndob.contracts import BIAS, CORIOLIS, CTDQ, DQ, GRAV, MASS, MOM, Q
 """
 
 
-def source(spec: Composable, compiled: bool, skeleton: Skeleton = CLOSED_LOOP) -> str:
-    """The whole module text for `spec`'s structure (imports only when `compiled`)."""
+def source(
+    spec: Composable, compiled: bool, skeleton: Skeleton = CLOSED_LOOP, exported: bool = False
+) -> str:
+    """The whole module text for `spec`'s structure (imports only when `compiled`).
+
+    `exported`: the role functions callable from Python too (a Python-driven plant's loop
+    calls them), so compiled as kernels with their wrappers, not link-only (`jit.inner_kernel`)."""
     lines = [_HEAD]
     if compiled:
+        inline, internal = (
+            ("kernel", "loop_kernel") if exported else ("inner_kernel", "inner_loop_kernel")
+        )
         lines.append("from numba import njit, prange")
         lines.append("from ndob.engine.jit import borrow, local_array, local_array3, local_ints")
         lines.append("from ndob.engine.jit import loop_kernel as kernel")
-        lines.append("from ndob.engine.jit import inner_kernel as inline_kernel")
-        lines.append("from ndob.engine.jit import inner_loop_kernel as internal_kernel")
+        lines.append(f"from ndob.engine.jit import {inline} as inline_kernel")
+        lines.append(f"from ndob.engine.jit import {internal} as internal_kernel")
         lines.append("from numba import njit")
         lines.append("parallel_kernel = njit(cache=True, error_model='numpy', parallel=True)")
         lines.append("from ndob.engine.jit import called")
@@ -446,25 +454,29 @@ def _write_once(path: Path, text: str) -> None:
 
 
 _BY_KEY: dict[Any, ModuleType] = {}
+_FELL_BACK: set[Path] = set()
 
 
-def compiled(spec: Composable, skeleton: Skeleton = CLOSED_LOOP) -> ModuleType:
-    """The compiled module of `spec`'s structure (written, imported and cached once)."""
-    key = (skeleton.name, spec.structure.key())
+def compiled(
+    spec: Composable, skeleton: Skeleton = CLOSED_LOOP, exported: bool = False
+) -> ModuleType:
+    """The compiled module of `spec`'s structure (written, imported and cached once);
+    `exported`: its role functions callable from Python (see `source`)."""
+    key = (skeleton.name, spec.structure.key(), exported)
     module = _BY_KEY.get(key)
     if module is not None:
         return module
     reason = spec.compiled_reason()
     if reason is not None:
         raise ConfigError(f"this loop cannot be compiled: {reason}")
-    module = load_file(module_file(spec, skeleton))
+    module = load_file(module_file(spec, skeleton, exported))
     _BY_KEY[key] = module
     return module
 
 
-def module_file(spec: Composable, skeleton: Skeleton = CLOSED_LOOP) -> Path:
+def module_file(spec: Composable, skeleton: Skeleton = CLOSED_LOOP, exported: bool = False) -> Path:
     """The file of `spec`'s composed module, written if it is not there yet."""
-    text = source(spec, compiled=True, skeleton=skeleton)
+    text = source(spec, compiled=True, skeleton=skeleton, exported=exported)
     name = f"ndob_loop_{_digest(spec, text)}"
     directory = kernel_directory()
     try:
@@ -474,8 +486,17 @@ def module_file(spec: Composable, skeleton: Skeleton = CLOSED_LOOP) -> Path:
 
         fallback = Path(tempfile.gettempdir()) / f"ndob-kernels-{os.getuid()}"
         try:
+            unwritable = directory
             directory = private_folder(fallback)
             _write_once(directory / f"{name}.py", text)
+            if unwritable not in _FELL_BACK:
+                _FELL_BACK.add(unwritable)
+                print(
+                    f"ndob: cannot write compiled loops to {unwritable}; writing them to "
+                    f"{directory} (set NDOB_KERNEL_DIR to a writable private folder to keep "
+                    "them across reboots)",
+                    file=sys.stderr,
+                )
         except OSError as exc:
             raise OutputError(
                 f"cannot write the compiled loop to {directory} or {fallback}: {exc}; set "
@@ -504,7 +525,7 @@ def load_file(path: Path) -> ModuleType:
 
 def is_loaded(spec: Composable, skeleton: Skeleton = CLOSED_LOOP) -> bool:
     """Whether this process has `spec`'s compiled module already."""
-    return (skeleton.name, spec.structure.key()) in _BY_KEY
+    return (skeleton.name, spec.structure.key(), False) in _BY_KEY
 
 
 def interpreted(

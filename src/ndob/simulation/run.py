@@ -116,7 +116,7 @@ def _host_bindings(plant: Any, spec: LoopSpec) -> dict[str, Any]:
     else:  # RigidBodyPlant with solve_ivp: the compiled right-hand side, scipy's integrator
         from scipy.integrate import solve_ivp
 
-        module = compose.compiled(spec) if spec.compiled_reason() is None else None
+        module = compose.compiled(spec, exported=True) if spec.compiled_reason() is None else None
 
         def advance_plant(F, I, W, V, k, X, S, M, w):  # type: ignore[no-untyped-def]
             rhs_of = module.plant_rhs if module is not None else namespace_rhs[0]
@@ -165,7 +165,7 @@ def _run(spec: LoopSpec, plant: Any, path: Path) -> tuple[RunOutput, str, str]:
     slot = bindings.pop("_rhs_slot", None)
     compiled_roles = path != "python" and component_reason is None
     if compiled_roles:
-        module = compose.compiled(spec)
+        module = compose.compiled(spec, exported=True)
         # Not `slot_views`: compiled without reference counting, it must not hand views back
         # to Python (they would own no memory); the interpreted one slices the same arrays.
         for name in (*compose.ROLE_FUNCTIONS, "plant_rhs"):
