@@ -471,7 +471,8 @@ def names_file(message: str, file: Path) -> bool:
 
 
 def one_line_problems(res: CliResult) -> list[str]:
-    """Exit 2 and exactly one stderr line starting `ndob: error:` (argparse's usage error,
+    """Exit 2 and exactly one stderr line starting `ndob: error:`, besides compile notices
+    (argparse's usage error,
     exit 2 through SystemExit with `usage:` then one `error:` line, is accepted too: the
     existing tests expect it)."""
     problems = []
@@ -480,7 +481,9 @@ def one_line_problems(res: CliResult) -> list[str]:
         return problems
     if res.code != 2:
         problems.append(f"exit status {res.code}, expected 2")
-    lines = res.lines
+    # A loop compiled before the error was found announces itself first (one line each,
+    # `ndob.engine.precompile.announce`): a notice of work done, not part of the error.
+    lines = [line for line in res.lines if not line.startswith("ndob: compiling ")]
     argparse_usage = len(lines) >= 2 and lines[0].startswith("usage:") and ": error: " in lines[-1]
     if not argparse_usage and (len(lines) != 1 or not lines[0].startswith("ndob: error:")):
         problems.append(f"stderr is not one 'ndob: error:' line: {res.stderr.strip()[:400]!r}")
