@@ -302,7 +302,7 @@ def test_the_composed_source_only_calls_kernels() -> None:
     for line in body:
         assert (
             line.startswith("k")
-            or line in ("out[j] = 0.0", "pass", "SO[r, j] = SL[r, j]", "F, I, W = P")
+            or line in ("out[j] = 0.0", "pass", "SO[r, j] = SL[r, j]")
             or line.startswith("return (")
         ), line
 

@@ -277,9 +277,7 @@ def test_the_replay_prelude_only_calls_kernels(scara: Scara) -> None:
             for line in text.splitlines()
             if line.startswith("    ") and not line.strip().startswith("return (")
         ]
-        assert body and all(
-            line.startswith("k") or line in ("pass", "F, I, W = P") for line in body
-        ), body
+        assert body and all(line.startswith("k") or line == "pass" for line in body), body
         source = compose.source(spec, compiled=True, skeleton=compose.REPLAY)
         assert "def replay_loop(" in source and "def online_update(" in source
 

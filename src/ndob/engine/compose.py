@@ -94,26 +94,24 @@ def _slice(index: int) -> str:
 
 
 def _views(index: int) -> str:
-    """Slot `index`'s f, i, w as source: slices of the loop's arrays (F, I, W) = P, which
-    every role function unpacks first (`_function`). Taking them at each call costs a few
-    loads from I, which LLVM hoists; passing the loop a tuple of every slot's views instead
-    made each role call pass 21 numbers a slot, and typing and lowering them was a fifth of
-    a composed loop's compile time."""
-    return _slice(index)[1:-1]
+    """Slot `index`'s (f, i, w), taken once per run by `slot_views`, as source. (Slicing
+    them at each call instead compiled no faster once the inner functions were link-only,
+    and made the SCARA loop 8 % slower: LLVM does not hoist the loads from I.)"""
+    return f"P[{index}][0], P[{index}][1], P[{index}][2]"
 
 
 def _function(out: list[str], header: str, body: list[str]) -> None:
-    """Append role function `header` with `body` (its lines) to `out`; a body that takes
-    the slots' views unpacks P = (F, I, W) first."""
+    """Append role function `header` with `body` (its lines) to `out`."""
     out.extend(["", "@inline_kernel", f"def {header}:  # type: ignore[no-untyped-def]"])
-    if any(("F[" in line or "W[" in line or "I[" in line) for line in body):
-        out.append("    F, I, W = P")
     out.extend(body or ["    pass"])
     out.append("")
 
 
-#: `slot_views(F, I, W)`, the P that the skeletons pass to every role function.
-_SLOT_VIEWS = ("slot_views(F, I, W)", ["    return (F, I, W)"])
+def _slot_views(count: int) -> tuple[str, list[str]]:
+    """`slot_views(F, I, W)`: P, the (f, i, w) views of every slot, which the skeletons
+    take once per run and pass to every role function."""
+    slices = ", ".join(_slice(k) for k in range(count))
+    return "slot_views(F, I, W)", [f"    return ({slices},)"]
 
 
 def _state(index: int, array: str) -> str:
@@ -211,7 +209,7 @@ def prelude(structure: Structure) -> str:
     def function(header: str, body: list[str]) -> None:
         _function(out, header, body)
 
-    function(*_SLOT_VIEWS)
+    function(*_slot_views(len(roles)))
     body: list[str] = []
     _model_block(body, index["law_model"], structure.law_needs, "SL", "ML")
     if not structure.shared_model:
@@ -246,7 +244,7 @@ def prelude(structure: Structure) -> str:
         else:
             body.append(f"    {_alias(k, 'evaluate')}({_views(k)}, t, q, dq, {z}, w)")
             body.append(
-                f"    {_alias(pm, 'add_frame_wrench')}({_views(pm)}, q, I[I[{L.HEADER + L.DESCRIPTOR * k + L.D_I}]], w, out)"
+                f"    {_alias(pm, 'add_frame_wrench')}({_views(pm)}, q, P[{k}][1][0], w, out)"
             )
     function("disturbance(P, I, t, q, dq, z, out, w)", body)
     body = [
@@ -300,7 +298,7 @@ def replay_prelude(structure: Any) -> str:
     def function(header: str, body: list[str]) -> None:
         _function(out, header, body)
 
-    function(*_SLOT_VIEWS)
+    function(*_slot_views(len(roles)))
     body: list[str] = []
     _model_block(body, index["obs_model"], structure.obs_needs, "S", "MS")
     function("observer_samples(P, S, MS)", body)
