@@ -275,6 +275,24 @@ def test_a_batch_of_two_structures_compiles_their_batch_loops_side_by_side(tmp_p
     assert "ndob: compiling 2 loop structures for batches side by side" in out.stderr
 
 
+def test_an_unwritable_kernel_folder_is_announced_not_silently_replaced(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """NDOB_KERNEL_DIR names a file: the loop is written to the private temporary folder
+    instead, and stderr says so, naming both (it used to fall back in silence)."""
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    env = {**os.environ, "NDOB_KERNEL_DIR": str(blocker), "NDOB_QUIET": "1"}
+    script = (
+        f"import sys; sys.path.insert(0, {os.path.dirname(__file__)!r})\n"
+        "from loop_cases import case\nfrom ndob import simulate\n"
+        "print(simulate(*case('planar2-acceleration-pdg')).metadata['path'])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "compiled"
+    assert f"cannot write compiled loops to {blocker}" in out.stderr
+    assert "NDOB_KERNEL_DIR" in out.stderr
+
+
 def test_compile_ahead_compiles_structures_side_by_side_for_the_cache(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """Two structures: one compiled in this process, one in a child; every later process
     loads both from the cache and starts no child (the marks say they are compiled)."""
