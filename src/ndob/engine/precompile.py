@@ -82,6 +82,15 @@ def family(spec: LoopSpec) -> str:
     return f"other/{spec.n_joints}"
 
 
+#: How an entry is named in the compile message.
+_FOR = {"run_loop": "", "run_many": " for batches"}
+
+
+def _kind(spec: LoopSpec, entry: str) -> str:
+    """The key of `compile_seconds.json` for `entry` of `spec`'s loop."""
+    return family(spec) + ("" if entry == "run_loop" else f" {entry}")
+
+
 def describe(spec: LoopSpec) -> str:
     """The components of a loop, for a person: 'a 4-joint Scara loop (ComputedTorque, ...)'."""
     names: list[str] = []
@@ -138,8 +147,8 @@ def ensure_compiled(spec: LoopSpec, module: ModuleType, entry: str) -> None:
     path = Path(module.__file__ or "")
     if _mark(path, entry).exists():
         return
-    kind = family(spec) + ("" if entry == "run_loop" else f" {entry}")
-    announce(describe(spec) + ("" if entry == "run_loop" else " for batches"), [kind])
+    kind = _kind(spec, entry)
+    announce(describe(spec) + _FOR[entry], [kind])
     _record(kind, compile_module(path, entry))
 
 
@@ -173,10 +182,8 @@ def precompile(
             capture_output=True,
         )
 
-    suffix = "" if entry == "run_loop" else f" {entry}"
-    kinds = [family(spec) + suffix for spec in chosen]
-    what = "" if entry == "run_loop" else " for batches"
-    announce(f"{len(files)} loop structures{what} side by side on {count} cores", kinds)
+    kinds = [_kind(spec, entry) for spec in chosen]
+    announce(f"{len(files)} loop structures{_FOR[entry]} side by side on {count} cores", kinds)
     start = time.perf_counter()
     with ThreadPoolExecutor(max_workers=max(1, count - 1)) as pool:
         others = [pool.submit(child, module) for module in files[1:]]
