@@ -31,8 +31,18 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # description a component gives of itself, and the one file-writing helper.
     (
         "foundations",
-        ("ndob.errors", "ndob._validate", "ndob.fields", "ndob.kinds", "ndob.io.files"),
+        (
+            "ndob.errors",
+            "ndob._validate",
+            "ndob.fields",
+            "ndob.kinds",
+            "ndob.units",
+            "ndob.io.files",
+        ),
     ),
+    # Figures drawn from results, which they read by attribute only: every result's
+    # `plot()` and every report writer draw through them.
+    ("figures", ("ndob.plots.*",)),
     # The contract of every component, and the data types that cross it.
     ("contracts", ("ndob.contracts", "ndob.sample", "ndob.results", "ndob.analysis.metrics")),
     # Compiling kernels, their linear algebra, and maths on plain arrays.

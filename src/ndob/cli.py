@@ -80,7 +80,7 @@ def _summary(metrics: dict, out: Path) -> None:
         values = ", ".join("–" if v is None else f"{v:.3g}" for v in m[key])
         flag = "  DIVERGED" if m["diverged"] else ""
         print(f"{name:>18}: {key.replace('_', ' ')} [{values}]{flag}")
-    print(f"wrote {out}/report.md, metrics.json, figures and time series")
+    print(f"wrote {out}/report.md, report.html, metrics.json, figures and time series")
 
 
 def _cmd_check_gains(args: argparse.Namespace) -> int:
@@ -226,7 +226,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     for name, rep in (reports or {}).items():
         found = ", ".join(f"{c.start - result.t[0]:.2f} s" for c in rep.contacts) or "none"
         print(f"{name:>16}: {len(rep.contacts)} contacts at {found}")
-    print(f"wrote {args.out}/report.md, tau_hat.parquet, tau_hat.csv and figures")
+    print(f"wrote {args.out}/report.md, report.html, tau_hat.parquet, tau_hat.csv and figures")
     return 0
 
 

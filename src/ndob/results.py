@@ -1,7 +1,8 @@
 """One labelled result object for every simulation (`SimulationResult`).
 
-Plotting (`ndob.io.figures`), reports and file formats read this object; it knows nothing
-about them except its own CSV/JSON round trip.
+Plotting (`ndob.plots`), reports and file formats read this object; it knows nothing
+about them except its own CSV/JSON round trip and `plot()`, which hands it to
+`ndob.plots.timeseries` (matplotlib is imported then, not with this module).
 
 Arrays are sampled at the control instants t_k = k T (k = 0..N), one row per instant:
 
@@ -28,6 +29,10 @@ import numpy as np
 from ndob._validate import FloatArray
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from matplotlib.figure import Figure
+
     from ndob.io.files import OutputFolder
 
 SERIES = ("q", "dq", "q_d", "dq_d", "tau", "tau_d", "tau_hat")
@@ -65,6 +70,20 @@ class SimulationResult:
     def estimation_error(self) -> FloatArray:
         """Δτ_d = τ_d − τ̂_d."""
         return self.tau_d - self.tau_hat
+
+    def plot(
+        self,
+        joints: Sequence[int | str] | None = None,
+        show: Sequence[str] | None = None,
+        fig: Figure | None = None,
+    ) -> tuple[Figure, np.ndarray]:
+        """The figure to look at first: one row per joint, q and q_d, then τ_d and τ̂_d when
+        an observer ran. `joints`: names or 0-based indices (default all); `show`: the
+        columns, among "position" and "disturbance"; `fig`: an empty figure to draw into.
+        Returns (figure, axes of shape (joints, columns)) for further styling."""
+        from ndob.plots.timeseries import simulation_figure
+
+        return simulation_figure(self, joints, show, fig)
 
     def truncated(self, count: int) -> SimulationResult:
         """The first `count` samples (used to keep the partial result of a diverged run)."""

@@ -1,6 +1,7 @@
 """`ndob compare SCENARIO.toml [--out DIR] [--workers N | --dask-local N | --scheduler ADDR]
-[--no-timing] [--quiet]`: run or resume a comparison, then write its tables, figures and
-`compare.md` (outputs: `ndob.compare.report`; default DIR `out/<scenario name>_compare`)."""
+[--no-timing] [--quiet]`: run or resume a comparison, then write its tables, figures,
+`compare.md` and `report.html` (outputs: `ndob.compare.report`; default DIR
+`out/<scenario name>_compare`)."""
 
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ def run_from_cli(args: argparse.Namespace) -> int:
     report = write_report(out, scenario, design, table, timing)
     print(report["overview"])
     print(
-        f"wrote {out}/results.parquet ({len(table)} rows), summary.parquet, compare.md and "
-        f"{len(report['figures'])} figures"
+        f"wrote {out}/results.parquet ({len(table)} rows), summary.parquet, compare.md, "
+        f"report.html and {len(report['figures'])} figures"
     )
     return 0

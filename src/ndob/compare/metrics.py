@@ -43,6 +43,21 @@ METRICS = (
     "false_alarms_per_minute",
     "missed_detections",
 )
+
+#: The unit of each metric ("a|b": a on revolute joints, b on prismatic ones).
+UNITS = {
+    "tracking_rms": "rad|m",
+    "tracking_max": "rad|m",
+    "estimation_rmse": "N·m|N",
+    "estimation_bias": "N·m|N",
+    "estimation_std": "N·m|N",
+    "estimate_std": "N·m|N",
+    "estimation_delay": "s",
+    "control_effort": "N·m|N",
+    "detection_delay": "s",
+    "false_alarms_per_minute": "1/min",
+    "missed_detections": "count",
+}
 DETECTION_METRICS = ("detection_delay", "false_alarms_per_minute", "missed_detections")
 
 

@@ -10,7 +10,8 @@
   `figures/tradeoff.png`: estimation delay against noise amplification as the bandwidth is
   swept, one curve per observer (both axes logarithmic).
 - `compare.md`: the design, the headline table (the largest noise level on each case, mean
-  ± CI) and, per metric, which method wins it on each case.
+  ± CI), per metric which method wins it on each case, and the figures; `report.html`: the
+  same page, self-contained, its tables sortable (`ndob.io.html`).
 - with a collision detector (`[compare] detection_threshold`), a "Collision detection"
   section: per method, case and noise level, the case's collisions, the mean detection
   delay, false alarms per minute and missed detections per run (`collision_detection`).
@@ -31,27 +32,15 @@ import numpy as np
 import pandas as pd
 
 from ndob.compare.design import CompareDesign
-from ndob.compare.metrics import METRICS
+from ndob.compare.metrics import METRICS, UNITS
 from ndob.errors import NdobError
 from ndob.io.files import OutputFolder
+from ndob.io.html import write_html
 from ndob.io.report import md
 from ndob.scenario.spec import Scenario
 
 #: Lower is better for every metric.
 HEADLINE = ("tracking_rms", "estimation_rmse", "estimation_delay", "estimate_std", "control_effort")
-UNITS = {
-    "tracking_rms": "rad|m",
-    "tracking_max": "rad|m",
-    "estimation_rmse": "N·m|N",
-    "estimation_bias": "N·m|N",
-    "estimation_std": "N·m|N",
-    "estimate_std": "N·m|N",
-    "estimation_delay": "s",
-    "control_effort": "N·m|N",
-    "detection_delay": "s",
-    "false_alarms_per_minute": "1/min",
-    "missed_detections": "count",
-}
 
 
 def _t95(count: int) -> float:
@@ -277,77 +266,21 @@ def observer_timing(scenario: Scenario, design: CompareDesign, repeat: int = 5) 
 def write_figures(
     out: Path, summary: pd.DataFrame, trade: pd.DataFrame, design: CompareDesign
 ) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """`figures/metric_<name>.png` per headline metric and `figures/tradeoff.png` (drawn by
+    `ndob.compare.figures`, as `ComparisonResult.plot` is)."""
+    from ndob.compare.figures import metric_figure, tradeoff_figure
+    from ndob.io.figures import save_figure
 
     folder = OutputFolder.create(out).sub("figures")
     written = []
-    loud = max(design.noise_levels)
-    main = summary[summary["noise"] == loud]
     cases = [c.name for c in design.cases]
-    laws = list(dict.fromkeys(main["law"]))
-    observers = list(dict.fromkeys(main["observer"]))
-    colours = plt.get_cmap("tab10" if len(observers) <= 10 else "tab20")
     for m in HEADLINE:
-        fig, axes = plt.subplots(
-            len(laws),
-            1,
-            figsize=(min(16.0, 1.2 + 1.1 * len(cases)), 2.6 * len(laws) + 0.6),
-            squeeze=False,
-            sharex=True,
-        )
-        width = 0.8 / max(1, len(observers))
-        for ax, law in zip(axes[:, 0], laws, strict=True):
-            for k, observer in enumerate(observers):
-                rows = main[(main["law"] == law) & (main["observer"] == observer)]
-                rows = rows.set_index("disturbance").reindex(cases)
-                x = np.arange(len(cases)) + (k - (len(observers) - 1) / 2) * width
-                ax.bar(
-                    x,
-                    rows[f"{m}_mean"],
-                    width,
-                    yerr=rows[f"{m}_ci95"],
-                    capsize=1.5,
-                    color=colours(k),
-                    label=observer,
-                )
-            ax.set_ylabel(f"{UNITS[m]}")
-            ax.set_title(
-                f"{m}, law {law}, noise × {loud:g}: mean and 95 % CI over seeds", fontsize=9
-            )
-        axes[-1, 0].set_xticks(np.arange(len(cases)), cases, rotation=15)
-        axes[0, 0].legend(fontsize=7, ncol=min(5, len(observers)), loc="upper left")
-        fig.tight_layout()
-        written.append(_save(fig, folder, f"metric_{m}.png"))
-        plt.close(fig)
+        fig, _ = metric_figure(summary, m, max(design.noise_levels), cases)
+        written += save_figure(fig, folder, f"metric_{m}", ("png",))
     if not trade.empty:
-        fig, ax = plt.subplots(figsize=(5.5, 4.0))
-        for observer, part in trade.groupby("observer", sort=False):
-            part = part.sort_values("bandwidth")
-            ok = np.isfinite(part["estimation_delay"]) & np.isfinite(part["noise_amplification"])
-            if not ok.any() or observer == "none":
-                continue
-            ax.plot(
-                part["estimation_delay"][ok], part["noise_amplification"][ok], "o-", label=observer
-            )
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(f"estimation delay to 90 % on '{design.delay_case}' (s)")
-        ax.set_ylabel(f"τ̂ spread on '{design.noise_case}' (noise amplification)")
-        ax.set_title("bandwidth–noise trade-off (bandwidth grows to the left)", fontsize=9)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        written.append(_save(fig, folder, "tradeoff.png"))
-        plt.close(fig)
+        fig = tradeoff_figure(trade, design.delay_case, design.noise_case)
+        written += save_figure(fig, folder, "tradeoff", ("png",))
     return written
-
-
-def _save(fig: Any, folder: OutputFolder, name: str) -> Path:
-    with folder.atomic(name) as handle:
-        fig.savefig(handle, format="png", dpi=130)
-    return folder.file(name)
 
 
 def _stages(section: dict[str, Any]) -> str:
@@ -464,8 +397,9 @@ def write_report(
             lines.append(f"| `{name}` | {1e6 * value:.2f} | {own_text} |")
         lines.append("")
         folder.write_text("timing.json", json.dumps(timing, indent=2) + "\n")
-    lines += ["Figures: " + ", ".join(f"`figures/{p.name}`" for p in figures), ""]
-    folder.write_text("compare.md", "\n".join(lines))
+    lines += ["## Figures", ""]
+    lines += [f"![{p.stem}](figures/{p.name})\n" for p in figures]
+    write_html(folder.write_text("compare.md", "\n".join(lines)), "report.html")
     return {
         "summary": summary,
         "tradeoff": trade,

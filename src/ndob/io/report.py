@@ -10,6 +10,7 @@ import numpy as np
 
 from ndob.io.files import atomic_write_text
 from ndob.results import SimulationResult
+from ndob.units import joint_units
 
 if TYPE_CHECKING:
     from ndob.scenario.spec import Scenario
@@ -213,8 +214,7 @@ def write_report(
     joints = first.joint_names
     sim = scenario.simulation
     units = ", ".join(
-        f"{j} [{'rad' if k == 'revolute' else 'm'}]"
-        for j, k in zip(joints, first.joint_kinds, strict=True)
+        f"{j} [{joint_units(k)[0]}]" for j, k in zip(joints, first.joint_kinds, strict=True)
     )
     lines = [
         f"# {scenario.name}",

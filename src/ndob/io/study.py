@@ -7,7 +7,8 @@ the case that was running. Outputs in the directory:
 - `fig2_joint_positions.{png,svg}` and `fig3_disturbances.{png,svg}`;
 - `timeseries/<case>.csv` and `.json` (each case's `SimulationResult`);
 - `report.md`: figures, metrics table, Theorem 1 check and, when the scenario has a
-  printed-sign case, the erratum with the evidence of the run.
+  printed-sign case, the erratum with the evidence of the run; `report.html`: the same page,
+  self-contained, its tables sortable (`ndob.io.html`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from ndob.controllers.theorem1 import check_theorem1
 from ndob.errors import ConfigError, NdobError
 from ndob.io.figures import disturbance_figure, joint_positions_figure, save_figure
 from ndob.io.files import OutputFolder
+from ndob.io.html import write_html
 from ndob.io.report import write_report
 from ndob.results import SimulationResult
 from ndob.scenario.build import Case, build_case, run_built
@@ -206,4 +208,5 @@ def _run_cases(
             "fig3_disturbances",
         )
     write_report(out.file("report.md"), scenario, metrics, results, labels)
+    write_html(out.file("report.md"))
     return metrics

@@ -313,5 +313,6 @@ def replay(
         tau_hat=estimates,
         dq=dq_used if log.dq is None else log.dq,
         joint_names=log.joint_names,
+        joint_kinds=tuple(getattr(k, "value", k) for k in model.joint_kinds),
         metadata=metadata,
     )

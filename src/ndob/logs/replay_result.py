@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,6 +21,7 @@ class ReplayResult:
         tau_hat: observer name → (N, n) its τ̂_d at each sample.
         dq: (N, n) the q̇ the observers read (the log's, or the velocity estimator's).
         joint_names: n names.
+        joint_kinds: n kinds, "revolute" or "prismatic" (the model's).
         metadata: the log's source and time base, each observer's class and path, the
             tuning period, how the reference rows were filled.
     """
@@ -30,6 +31,7 @@ class ReplayResult:
     tau_hat: Mapping[str, FloatArray]
     dq: FloatArray
     joint_names: tuple[str, ...]
+    joint_kinds: tuple[str, ...]
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
     @property
@@ -39,6 +41,21 @@ class ReplayResult:
     @property
     def n_joints(self) -> int:
         return len(self.joint_names)
+
+    def plot(
+        self,
+        joints: Sequence[int | str] | None = None,
+        detection: Mapping[str, Any] | None = None,
+        fig: Any = None,
+    ) -> tuple[Any, np.ndarray]:
+        """The figure to look at first: one panel per joint, the measured τ and every
+        observer's τ̂_d over t − t₀. `detection`: observer → its
+        `ndob.logs.replay_detect.ContactReport`, to draw each watched joint's ±θ and the
+        contacts found; `joints`: names or 0-based indices; `fig`: an empty figure to draw
+        into. Returns (figure, the panels as a 1-D array) for further styling."""
+        from ndob.plots.replay import replay_figure
+
+        return replay_figure(self, joints, detection, fig)
 
     def columns(self) -> dict[str, FloatArray]:
         """`t`, `tau[joint]`, then `tau_hat.<observer>[joint]` for every observer."""

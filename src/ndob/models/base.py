@@ -28,7 +28,6 @@ compiled, and says so (`compiled_reason`). `require_model` and `as_model` accept
 from __future__ import annotations
 
 from collections.abc import Sequence
-from enum import Enum
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -36,15 +35,10 @@ from numpy.typing import NDArray
 
 from ndob.contracts import Model, ModelKernels, Packed
 from ndob.errors import ConfigError
+from ndob.units import JointKind as JointKind  # re-exported: where models were always read
+from ndob.units import joint_units as joint_units
 
 FloatArray = NDArray[np.float64]
-
-
-class JointKind(str, Enum):
-    """The kind of a one-degree-of-freedom joint."""
-
-    REVOLUTE = "revolute"
-    PRISMATIC = "prismatic"
 
 
 @runtime_checkable
@@ -74,11 +68,6 @@ class Manipulator(Protocol):
     def jacobian(self, q: FloatArray) -> FloatArray: ...
 
     def tool_pose(self, q: FloatArray) -> FloatArray: ...
-
-
-def joint_units(kind: JointKind) -> tuple[str, str]:
-    """(position unit, generalised-force unit) of a joint kind, for labels and reports."""
-    return ("rad", "N·m") if kind is JointKind.REVOLUTE else ("m", "N")
 
 
 def require_model(model: object, what: str) -> Any:

@@ -289,7 +289,8 @@ def compile_ahead(loops: Sequence[tuple[Any, Any, Any, SimulationSettings]]) -> 
 @dataclass(frozen=True)
 class BatchResult:
     """Per-sample metrics of a batch, each (S, n), with `diverged` (S,), `recorded` (S,),
-    and the divergence message of each diverged sample (None otherwise)."""
+    the divergence message of each diverged sample (None otherwise), and the names and kinds
+    ("revolute", "prismatic") of the first loop's joints."""
 
     rms_error: np.ndarray
     max_error: np.ndarray
@@ -299,7 +300,35 @@ class BatchResult:
     diverged: np.ndarray
     recorded: np.ndarray
     errors: tuple[str | None, ...]
+    joint_names: tuple[str, ...]
+    joint_kinds: tuple[str, ...]
     path: str = "compiled"
+
+    def plot(
+        self,
+        metric: str = "rms_error",
+        joints: Sequence[int | str] | None = None,
+        fig: Any = None,
+    ) -> tuple[Any, np.ndarray]:
+        """Histograms of one per-sample metric (`rms_error`, `max_error`,
+        `steady_state_error`, `disturbance_rms_error`, `control_effort`), one panel per
+        joint, the diverged samples left out. `joints`: names or 0-based indices; `fig`: an
+        empty figure to draw into. Returns (figure, the panels as a 1-D array)."""
+        from ndob.plots.histograms import METRIC_LABELS, metric_figure
+
+        if metric not in METRIC_LABELS:
+            raise ConfigError(
+                f"metric: {metric!r} is not a per-sample metric of a batch; choose among "
+                + ", ".join(METRIC_LABELS)
+            )
+        values = np.asarray(getattr(self, metric), dtype=float)[~self.diverged]
+        if values.shape[0] == 0:
+            raise ConfigError(
+                f"every one of the {self.diverged.size} samples diverged: no {metric} to plot"
+            )
+        label = f"{int(values.shape[0])} samples" if self.diverged.any() else "samples"
+        return metric_figure({label: values}, metric, self.joint_names, self.joint_kinds,
+                             joints, fig)  # fmt: skip
 
     def to_dicts(self) -> list[dict[str, Any]]:
         """One dict per sample: the per-joint metric lists, `diverged`, `recorded`, `error`."""
@@ -367,6 +396,7 @@ def simulate_batch(
         failure = failure_message(code, joint, float(out.values[k]), count * period, names)
         errors.append(predicted(failure, spec.warnings))
     metric = {name: out.metrics[:, m, :] for m, name in enumerate(L.METRICS)}
+    model = specs[0].slots[0].component
     return BatchResult(
         rms_error=metric["rms_error"],
         max_error=metric["max_error"],
@@ -376,4 +406,6 @@ def simulate_batch(
         diverged=out.status[:, 1] != L.OK,
         recorded=out.status[:, 0],
         errors=tuple(errors),
+        joint_names=tuple(model.joint_names),
+        joint_kinds=tuple(getattr(k, "value", k) for k in model.joint_kinds),
     )

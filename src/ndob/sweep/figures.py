@@ -12,10 +12,8 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 import matplotlib
 
@@ -28,26 +26,18 @@ from matplotlib.figure import Figure
 from ndob.errors import NdobError
 from ndob.io.figures import save_figure
 from ndob.io.files import OutputFolder
-from ndob.models.base import JointKind, joint_units
+from ndob.plots.common import joint_grid
+from ndob.plots.histograms import metric_figure
 from ndob.results import SimulationResult
 from ndob.scenario.spec import Scenario
 from ndob.sweep.design import Design
 from ndob.sweep.summary import joint_columns, totals
+from ndob.units import joint_units
 
 #: Below this many kept runs per case, `write_figures` reruns samples for the bands.
 MIN_BAND_RUNS = 5
 #: How many samples are rerun (not kept) when too few series were kept.
 RERUN_FOR_BANDS = 16
-
-
-def _panels(n: int, width: float = 5.2, height: float = 2.6) -> tuple[Figure, list[Any]]:
-    cols = 1 if n == 1 else 2
-    rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False)
-    flat = [ax for row in axes for ax in row]
-    for ax in flat[n:]:
-        ax.set_visible(False)
-    return fig, flat[:n]
 
 
 def _stack_errors(runs: Sequence[SimulationResult]) -> tuple[np.ndarray, np.ndarray]:
@@ -62,7 +52,7 @@ def _stack_errors(runs: Sequence[SimulationResult]) -> tuple[np.ndarray, np.ndar
 def error_bands(runs: Mapping[str, Sequence[SimulationResult]], title: str = "") -> Figure:
     """Median, 10–90 % band and min–max of |Δq_j(t)| across the runs of each case."""
     first = next(iter(runs.values()))[0]
-    fig, axes = _panels(first.n_joints)
+    fig, axes = joint_grid(None, first.n_joints, sharex=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for c, (case, case_runs) in enumerate(runs.items()):
         t, err = _stack_errors(case_runs)
@@ -76,10 +66,9 @@ def error_bands(runs: Mapping[str, Sequence[SimulationResult]], title: str = "")
                 t, med[:, j], color=color, lw=1.0, label=f"{case} (median, n = {len(case_runs)})"
             )
     for j, ax in enumerate(axes):
-        unit = joint_units(JointKind(first.joint_kinds[j]))[0]
+        unit = joint_units(first.joint_kinds[j])[0]
         ax.set_yscale("log")
         ax.set_ylabel(f"|Δ{first.joint_names[j]}| [{unit}]")
-        ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(title or "Tracking error across samples: median, 10–90 % band, min–max")
@@ -88,37 +77,20 @@ def error_bands(runs: Mapping[str, Sequence[SimulationResult]], title: str = "")
 
 
 def metric_histograms(
-    table: pd.DataFrame, metric: str = "steady_state_error", cases: Sequence[str] | None = None
+    table: pd.DataFrame,
+    metric: str = "steady_state_error",
+    cases: Sequence[str] | None = None,
+    joint_kinds: Sequence[str] | None = None,
 ) -> Figure:
-    """Histograms of `metric` per joint, one per case; diverged and NaN rows left out."""
+    """Histograms of `metric` per joint, one per case; diverged and NaN rows left out
+    (drawn by `ndob.plots.histograms`, as `BatchResult.plot` is). `joint_kinds` gives the
+    axes their units."""
     columns = joint_columns(table, metric)
+    names = [c[len(metric) + 1 :] for c in columns]
     cases = list(cases or pd.unique(table["case"]))
     ok = table[~table["diverged"].astype(bool)]
-    fig, axes = _panels(len(columns))
-    for col, ax in zip(columns, axes, strict=True):
-        values = ok[col].to_numpy(dtype=float)
-        finite = values[np.isfinite(values)]
-        positive = finite.size > 0 and finite.min() > 0
-        if finite.size == 0:
-            bins: Any = 10
-        elif positive and finite.max() > 0:
-            bins = np.geomspace(finite.min(), finite.max() * (1 + 1e-9), 30)
-        else:
-            bins = 30
-        for case in cases:
-            data = ok.loc[ok["case"] == case, col].to_numpy(dtype=float)
-            data = data[np.isfinite(data)]
-            if data.size:
-                ax.hist(data, bins=bins, alpha=0.55, label=f"{case} (n = {data.size})")
-        if positive:
-            ax.set_xscale("log")
-        ax.set_xlabel(col)
-        ax.set_ylabel("samples")
-        ax.grid(alpha=0.3)
-    if axes:
-        axes[0].legend(fontsize=7)
-    fig.suptitle(f"{metric} across samples")
-    fig.tight_layout()
+    values = {case: ok.loc[ok["case"] == case, columns].to_numpy(dtype=float) for case in cases}
+    fig, _ = metric_figure(values, metric, names, joint_kinds)
     return fig
 
 
@@ -186,6 +158,14 @@ def band_runs(
     return {case: r for case, r in runs.items() if r}
 
 
+def _joint_kinds(scenario: Scenario, design: Design) -> tuple[str, ...]:
+    """The kinds of the nominal plant's joints (the sweep table names joints, not kinds)."""
+    from ndob.scenario.build import build_case
+
+    kinds = build_case(scenario, design.cases[0]).plant.model.joint_kinds
+    return tuple(getattr(k, "value", k) for k in kinds)
+
+
 def write_figures(
     out_dir: str | Path, table: pd.DataFrame, scenario: Scenario, design: Design
 ) -> list[Path]:
@@ -197,13 +177,14 @@ def write_figures(
         written.extend(save_figure(fig, folder, stem, formats=("png",), dpi=120))
 
     runs = band_runs(out_dir, scenario, design)
+    kinds = _joint_kinds(scenario, design)
     if runs:
         save(
             error_bands(runs, f"{scenario.name}: tracking error across samples"),
             "error_bands",
         )
     for metric in ("steady_state_error", "rms_error", "max_error", "control_effort"):
-        save(metric_histograms(table, metric, design.cases), f"hist_{metric}")
+        save(metric_histograms(table, metric, design.cases, kinds), f"hist_{metric}")
     if len(design.grid) == 2 and all(len(a.columns()) == 1 for a in design.grid):
         save(grid_heatmap(table, design), "heatmap_steady_state_error")
     return written
