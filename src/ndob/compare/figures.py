@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from ndob.compare.metrics import METRICS, UNITS
 from ndob.errors import ConfigError
 from ndob.plots.common import new_figure
+from ndob.plots.histograms import log_ticks
 
 
 def draw_bars(
@@ -69,15 +70,16 @@ def metric_figure(
     main = summary[summary["noise"] == noise]
     laws = list(dict.fromkeys(main["law"]))
     observers = list(dict.fromkeys(main["observer"]))
-    fig = new_figure(fig, min(16.0, 1.2 + 1.1 * len(cases)), 2.6 * len(laws) + 0.6)
+    fig = new_figure(fig, min(16.0, 3.0 + 1.1 * len(cases)), 2.6 * len(laws) + 0.6)
+    fig.set_layout_engine("constrained")  # keeps the legend beside the panels in view
     axes = fig.subplots(len(laws), 1, squeeze=False, sharex=True)[:, 0]
     for ax, law in zip(axes, laws, strict=True):
         draw_bars(ax, main[main["law"] == law], metric, observers, cases)
-        ax.set_title(
-            f"{metric}, law {law}, noise × {noise:g}: mean and 95 % CI over seeds", fontsize=9
-        )
-    axes[0].legend(fontsize=7, ncol=min(5, len(observers)), loc="upper left")
-    fig.tight_layout()
+        ax.set_title(f"law {law}", fontsize=9)
+    fig.suptitle(f"{metric}, noise × {noise:g}: mean and 95 % CI over seeds", fontsize=10)
+    axes[0].legend(
+        fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="observer", title_fontsize=8
+    )
     return fig, axes
 
 
@@ -93,6 +95,12 @@ def tradeoff_figure(trade: pd.DataFrame, delay_case: str | None, noise_case: str
         ax.plot(part["estimation_delay"][ok], part["noise_amplification"][ok], "o-", label=observer)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ok = trade[(trade["observer"] != "none")]
+    for axis, column in ((ax.xaxis, "estimation_delay"), (ax.yaxis, "noise_amplification")):
+        values = ok[column].to_numpy(dtype=float)
+        values = values[np.isfinite(values) & (values > 0)]
+        if values.size:
+            log_ticks(axis, float(values.min()), float(values.max()))
     ax.set_xlabel(f"estimation delay to 90 % on '{delay_case}' [s]")
     ax.set_ylabel(f"τ̂ spread on '{noise_case}' [N·m|N]")
     ax.set_title("bandwidth–noise trade-off (bandwidth grows to the left)", fontsize=9)

@@ -107,7 +107,7 @@ def headline(summary: pd.DataFrame, design: CompareDesign) -> str:
     """The Markdown headline table: each case at its largest noise level (module docs)."""
     lines = []
     loud = max(design.noise_levels)
-    cols = " | ".join(f"{m} ({UNITS[m]})" for m in HEADLINE)
+    cols = " | ".join(f"{m} ({md(UNITS[m])})" for m in HEADLINE)  # md: "rad|m" splits no cell
     for case in design.cases:
         part = summary[(summary["disturbance"] == case.name) & (summary["noise"] == loud)]
         if part.empty:

@@ -2,7 +2,7 @@
 
 - `draw_histogram(ax, values, xlabel)`: one panel; bins shared by the cases, log-spaced
   (and a log axis) when every value is positive;
-- `log_ticks(ax, low, high)`: at most `MAX_LOG_TICKS` labelled ticks on a log x axis,
+- `log_ticks(axis, low, high)`: at most `MAX_LOG_TICKS` labelled ticks on a log axis,
   in steps of 1-9, 1-2-5 or 1 per decade, plain numbers (matplotlib's own labels of a range under a decade are its
   minor ticks in scientific notation, which overlap);
 - `metric_figure`: one panel per joint (`BatchResult.plot`, the sweep's histograms).
@@ -35,12 +35,12 @@ BINS = 30
 
 
 def _tick_label(value: float, _: Any = None) -> str:
-    return f"{value:.2g}"
+    return f"{value:.6g}"
 
 
-def log_ticks(ax: Any, low: float, high: float) -> list[float]:
-    """Label a log x axis over [low, high] with at most `MAX_LOG_TICKS` ticks (module
-    docs); returns the ticks."""
+def log_ticks(axis: Any, low: float, high: float) -> list[float]:
+    """Label a log axis (`ax.xaxis`, `ax.yaxis`) over [low, high] with at most
+    `MAX_LOG_TICKS` ticks (module docs); returns the ticks."""
     lo, hi = math.floor(math.log10(low)), math.ceil(math.log10(high))
 
     def within(steps: tuple[float, ...]) -> list[float]:
@@ -48,7 +48,8 @@ def log_ticks(ax: Any, low: float, high: float) -> list[float]:
         return [v for v in every if low <= v <= high]
 
     # The densest of 1-9, 1-2-3-5, 1-2-5 and 1 steps per decade that fits; every stride-th decade
-    # when even one per decade does not; three rounded ticks when no step lands twice.
+    # when even one per decade does not; three inner ticks, rounded to as few digits as
+    # keep them apart, when no step lands twice.
     ticks = within((1.0,))
     for steps in ((1.0, 2.0, 5.0), (1.0, 2.0, 3.0, 5.0), tuple(float(m) for m in range(1, 10))):
         denser = within(steps)
@@ -57,12 +58,15 @@ def log_ticks(ax: Any, low: float, high: float) -> list[float]:
         ticks = denser
     if len(ticks) > MAX_LOG_TICKS:
         ticks = ticks[:: math.ceil(len(ticks) / MAX_LOG_TICKS)]
-    if len(ticks) < 2:
-        ticks = sorted({float(f"{v:.2g}") for v in np.geomspace(low, high, 3)})
-    ax.xaxis.set_major_locator(FixedLocator(ticks))
-    ax.xaxis.set_major_formatter(FuncFormatter(_tick_label))
-    ax.xaxis.set_minor_locator(NullLocator())
-    ax.xaxis.set_minor_formatter(NullFormatter())
+    inner = np.geomspace(low, high, 5)[1:4]
+    for digits in range(2, 7):
+        if len(ticks) >= 2:
+            break
+        ticks = sorted({float(f"{v:.{digits}g}") for v in inner})
+    axis.set_major_locator(FixedLocator(ticks))
+    axis.set_major_formatter(FuncFormatter(_tick_label))
+    axis.set_minor_locator(NullLocator())
+    axis.set_minor_formatter(NullFormatter())
     return ticks
 
 
@@ -79,7 +83,7 @@ def draw_histogram(ax: Any, values: Mapping[str, np.ndarray], xlabel: str) -> No
             ax.hist(data, bins=bins, alpha=0.55, label=f"{case} (n = {data.size})")
     if positive:
         ax.set_xscale("log")
-        log_ticks(ax, float(bins[0]), float(bins[-1]))
+        log_ticks(ax.xaxis, float(bins[0]), float(bins[-1]))
     ax.set_xlabel(xlabel)
     ax.set_ylabel("samples")
     ax.grid(alpha=0.3)

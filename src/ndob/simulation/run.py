@@ -326,7 +326,7 @@ class BatchResult:
             raise ConfigError(
                 f"every one of the {self.diverged.size} samples diverged: no {metric} to plot"
             )
-        label = f"{int(values.shape[0])} samples" if self.diverged.any() else "samples"
+        label = "finished samples" if self.diverged.any() else "samples"
         return metric_figure({label: values}, metric, self.joint_names, self.joint_kinds,
                              joints, fig)  # fmt: skip
 
