@@ -6,7 +6,8 @@ Every image the Markdown references is read from beside the `.md` file and embed
 `data:` URI; the page's Content-Security-Policy allows nothing else (no network, no file
 but itself). A few lines of inline JavaScript sort a table by the column whose header is
 clicked (again: the other way): numbers by value, the leading number of a cell such as
-"0.068 ± 0.004"; text alphabetically; cells without a number ("–") last either way.
+"0.068 ± 0.004"; then the cells without a number ("–", names) by their text, code point
+by code point; rows that tie keep their order.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ _SCRIPT = """
       if (a.value !== null && b.value !== null) { order = a.value - b.value; }
       else if (a.value !== null) { return -1; }
       else if (b.value !== null) { return 1; }
-      else { order = a.text.localeCompare(b.text); }
+      else { order = a.text < b.text ? -1 : (a.text > b.text ? 1 : 0); }
       if (order !== 0) { return ascending ? order : -order; }
       return a.index - b.index;
     });
@@ -115,7 +116,8 @@ def render(markdown: str, folder: Path, where: str = "the report") -> str:
     title = "ndob report"
     for k, token in enumerate(tokens):
         if token.type == "heading_open" and token.tag == "h1" and title == "ndob report":
-            title = "".join(c.content for c in tokens[k + 1].children or () if c.type == "text")
+            words = tokens[k + 1].children or ()
+            title = "".join(c.content for c in words if c.type in ("text", "code_inline"))
         for child in token.children or ():
             if child.type == "image":
                 child.attrSet("src", _data_uri(folder, str(child.attrGet("src")), where))
