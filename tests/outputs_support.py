@@ -82,6 +82,7 @@ WRITTEN = {
     "run": (
         ".lock",
         "report.md",
+        "report.html",
         "metrics.json",
         "fig2_joint_positions.png",
         "timeseries",
@@ -98,7 +99,7 @@ WRITTEN = {
         "timeseries/sample-00000",
         "timeseries/sample-00000/ctc.parquet",
     ),
-    "compare": (".lock", "compare.md", "summary.parquet", "figures", "table"),
+    "compare": (".lock", "compare.md", "report.html", "summary.parquet", "figures", "table"),
 }
 
 
