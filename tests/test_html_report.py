@@ -265,6 +265,21 @@ def sort_keys(column: list[str], ascending: bool = True) -> list[tuple[int, floa
     return numbers + words if ascending else numbers[::-1] + words[::-1]
 
 
+#: For table arguments[0], for each column: its cells, then (aria-sort, cells) after one
+#: click on its header and after a second one.
+SORT_EVERY_COLUMN = """
+const table = document.querySelectorAll('table')[arguments[0]];
+const column = c => Array.from(table.tBodies[0].rows).map(r => r.cells[c].textContent.trim());
+return Array.from(table.querySelectorAll('thead th')).map((th, c) => {
+  const before = column(c);
+  th.click();
+  const ascending = [th.getAttribute('aria-sort'), column(c)];
+  th.click();
+  return [before, ascending, [th.getAttribute('aria-sort'), column(c)]];
+});
+"""
+
+
 def column_of(browser, table: int, column: int) -> list[str]:  # type: ignore[no-untyped-def]
     return browser.execute_script(  # type: ignore[no-any-return]
         "return Array.from(document.querySelectorAll('table')[arguments[0]].tBodies[0].rows)"
@@ -292,18 +307,17 @@ def test_the_page_loads_renders_its_images_and_tables_and_sorts(browser, reports
         "return Array.from(document.querySelectorAll('table')).map(t => t.tBodies[0].rows.length);"
     )
     assert rows == [len(t) - 1 for t in tables]
-    headers = browser.find_elements(By.CSS_SELECTOR, "table")
-    for k, table in enumerate(headers):
-        for c, th in enumerate(table.find_elements(By.CSS_SELECTOR, "thead th")):
-            before = column_of(browser, k, c)
-            th.click()
-            after = column_of(browser, k, c)
-            assert sorted(after) == sorted(before)  # the same rows
-            assert [sort_keys([v])[0] for v in after] == sort_keys(before, True)
-            assert th.get_attribute("aria-sort") == "ascending"
-            th.click()
-            after = column_of(browser, k, c)
-            assert [sort_keys([v])[0] for v in after] == sort_keys(before, False)
-            assert th.get_attribute("aria-sort") == "descending"
+    # Every header clicked twice (the clicks dispatched in the page, one script per table)
+    for k in range(len(tables)):
+        for before, ascending, descending in browser.execute_script(SORT_EVERY_COLUMN, k):
+            assert sorted(ascending[1]) == sorted(before)  # the same rows
+            assert ascending[0] == "ascending" and descending[0] == "descending"
+            assert [sort_keys([v])[0] for v in ascending[1]] == sort_keys(before, True)
+            assert [sort_keys([v])[0] for v in descending[1]] == sort_keys(before, False)
+    # and one header of the page clicked by the mouse
+    header = browser.find_elements(By.CSS_SELECTOR, "table thead th")[1]
+    before = column_of(browser, 0, 1)
+    header.click()
+    assert [sort_keys([v])[0] for v in column_of(browser, 0, 1)] == sort_keys(before, True)
     errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
     assert errors == []

@@ -340,3 +340,16 @@ def test_a_replay_with_detections_draws_thresholds_and_contacts() -> None:
     assert not axes[0].patches  # q1 is not watched
     with pytest.raises(ConfigError, match="'fast' is not an observer of this replay"):
         result.plot(detection={"fast": report})
+
+
+def test_the_results_import_no_plotting_library_until_plot_is_called() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, ndob, ndob.results, ndob.simulation, ndob.logs.replay_result, "
+        "ndob.compare, ndob.io.html; "
+        "print([m for m in ('matplotlib', 'markdown_it') if m in sys.modules])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
