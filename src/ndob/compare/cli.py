@@ -10,9 +10,9 @@ from pathlib import Path
 
 def run_from_cli(args: argparse.Namespace) -> int:
     from ndob.compare.design import parse_design
-    from ndob.compare.report import observer_timing, write_report
+    from ndob.compare.report import WRITES, observer_timing, write_report
     from ndob.compare.run import run_compare
-    from ndob.io.files import out_argument
+    from ndob.io.files import OutputFolder, out_argument
     from ndob.scenario import load_scenario
     from ndob.sweep.cli import executor_options
 
@@ -20,6 +20,7 @@ def run_from_cli(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     design = parse_design(scenario)
     out = out_argument(args.out, Path("out") / f"{scenario.name}_compare")
+    OutputFolder.create(out).refuse_links(WRITES)  # before anything compiles or runs
     table = run_compare(scenario, out, **options, quiet=args.quiet)
     timing = None if args.no_timing else observer_timing(scenario, design)
     report = write_report(out, scenario, design, table, timing)

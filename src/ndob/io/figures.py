@@ -128,11 +128,15 @@ def disturbance_figure(result: SimulationResult, title: str = "Disturbance track
     return fig
 
 
+#: What `save_figure` writes by default: a raster to look at, a vector to print.
+FIGURE_FORMATS = ("png", "svg")
+
+
 def save_figure(
     fig: Figure,
     directory: str | Path | OutputFolder,
     stem: str,
-    formats: tuple[str, ...] = ("png", "svg"),
+    formats: tuple[str, ...] = FIGURE_FORMATS,
     dpi: int = 130,
 ) -> list[Path]:
     """Write `<stem>.<format>` for each format (atomically), close the figure, return paths."""

@@ -42,7 +42,7 @@ import fnmatch
 import os
 import re
 import stat
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
@@ -173,6 +173,13 @@ class OutputFolder:
             yield fd
         finally:
             os.close(fd)
+
+    def refuse_links(self, names: Iterable[str]) -> None:
+        """Refuse now, before any work, if one of the `names` this folder will be written
+        under is a symbolic link (the writers refuse it too, but only when they get there)."""
+        with self._opened() as fd:
+            for name in names:
+                self._refuse_link(fd, _component(name), self.file(name))
 
     def sub(self, *names: str) -> OutputFolder:
         """The folder `names` below this one, created (no link followed, see module docs)."""

@@ -26,7 +26,12 @@ from ndob.analysis.erratum import one_joint_spectral_abscissa
 from ndob.analysis.metrics import compute_metrics
 from ndob.controllers.theorem1 import check_theorem1
 from ndob.errors import ConfigError, NdobError
-from ndob.io.figures import disturbance_figure, joint_positions_figure, save_figure
+from ndob.io.figures import (
+    FIGURE_FORMATS,
+    disturbance_figure,
+    joint_positions_figure,
+    save_figure,
+)
 from ndob.io.files import OutputFolder
 from ndob.io.report import write_report
 from ndob.results import SimulationResult
@@ -123,6 +128,16 @@ def theorem1_for(scenario: Scenario, n_joints: int) -> dict[str, Any]:
     return out
 
 
+FIG2, FIG3 = "fig2_joint_positions", "fig3_disturbances"
+#: The names `run_study` writes in its output folder (each refused up front if a link).
+WRITES = (
+    "report.md",
+    "metrics.json",
+    "timeseries",
+    *(f"{stem}.{fmt}" for stem in (FIG2, FIG3) for fmt in FIGURE_FORMATS),
+)
+
+
 def _write_metrics(out: OutputFolder, metrics: dict[str, Any]) -> None:
     out.write_text("metrics.json", json.dumps(_clean(metrics), indent=2))
 
@@ -135,6 +150,8 @@ def run_study(scenario: Scenario, out_dir: str | Path, quiet: bool = False) -> d
     """
     names = list(scenario.cases)
     cases = {name: build_case(scenario, name) for name in names}
+    out = OutputFolder.create(out_dir)
+    out.refuse_links(WRITES)  # before the compile: a refusal should not wait for it
     compile_ahead(
         [
             (c.plant, c.controller, c.reference, c.settings)
@@ -143,7 +160,6 @@ def run_study(scenario: Scenario, out_dir: str | Path, quiet: bool = False) -> d
         ]
     )
     n_joints = next(iter(cases.values())).plant.model.n_joints
-    out = OutputFolder.create(out_dir)
     with out.lock("run"):
         series = out.sub("timeseries")
         out.remove_stale_temporaries()
@@ -194,7 +210,7 @@ def _run_cases(
         for k, r in results.items()
         if not r.diverged and scenario.cases[k].observer.keys.get("coupling_sign") != "printed"
     } or results
-    save_figure(joint_positions_figure(plotted, labels), out, "fig2_joint_positions")
+    save_figure(joint_positions_figure(plotted, labels), out, FIG2)
     observed = [
         k for k in results if scenario.cases[k].observer.kind != "none" and not results[k].diverged
     ]
@@ -203,7 +219,7 @@ def _run_cases(
         save_figure(
             disturbance_figure(results[main], f"Disturbance tracking ({labels[main]})"),
             out,
-            "fig3_disturbances",
+            FIG3,
         )
     write_report(out.file("report.md"), scenario, metrics, results, labels)
     return metrics

@@ -54,6 +54,7 @@ def run_from_cli(args: argparse.Namespace) -> int:
     options = executor_options(args)
     scenario = load_scenario(args.scenario)
     out = out_argument(args.out, Path("out") / f"{scenario.name}_sweep")
+    OutputFolder.create(out).refuse_links(("summary.json", "figures"))  # before any run
     table = run_sweep(
         scenario,
         out,
