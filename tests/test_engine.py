@@ -248,6 +248,16 @@ def test_a_loop_calling_a_large_kernel_runs_when_the_kernel_was_compiled_elsewhe
         path.unlink()
     second = run(7)
     assert second == first
+    # the list of the kernels the loop calls gone: the loop compiles again, and says why
+    calls = next((tmp_path / "kernels").glob("ndob_loop_*.py.calls"))
+    calls.unlink()
+    env.pop("NDOB_QUIET")
+    script = _KARNOPP_RUN.format(shift=3)
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == first
+    assert f"ndob: {calls} is missing: the list of the kernels this loop calls" in out.stderr
+    assert calls.exists()  # written anew while the loop compiled
 
 
 _BATCH_REPORT = """

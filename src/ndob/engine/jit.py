@@ -272,14 +272,22 @@ def preload_calls(module: Any) -> None:
             _resolve(getattr(importlib.import_module(module_name), qualname), args)
     except FileNotFoundError:
         if calls_file in _CALLERS:
-            _forget(module)
-    except Exception:  # an unreadable or stale file: compile again
+            _forget(module, f"{calls} is missing")
+    except Exception as exc:  # an unreadable or stale file: compile again
         calls.unlink(missing_ok=True)
-        _forget(module)
+        _forget(module, f"{calls} could not be read ({type(exc).__name__}: {exc})")
 
 
-def _forget(module: Any) -> None:
-    """Empty the numba caches of a composed module's entry points."""
+def _forget(module: Any, why: str) -> None:
+    """Empty the numba caches of a composed module's entry points, saying so on stderr
+    (the next call compiles the loop again: seconds the user should not wonder about)."""
+    import sys
+
+    print(
+        f"ndob: {why}: the list of the kernels this loop calls; compiling the loop again",
+        file=sys.stderr,
+        flush=True,
+    )
     for value in vars(module).values():
         cache = getattr(value, "_cache", None)
         if cache is not None and hasattr(cache, "flush"):
