@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -38,6 +37,9 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from benchkit import best as best_of
+from benchkit import side_env, worktree
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -121,15 +123,6 @@ def _scara_samples(count: int, seed: int = 0) -> list[tuple[Any, ...]]:
     return items
 
 
-def _best(fn: Any, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def _run_one(side: str, plant: Any, controller: Any, reference: Any, settings: Any) -> Any:
     if side == "new":
         import ndob
@@ -150,7 +143,7 @@ def _child_scara(side: str, plant_step: float) -> dict[str, float]:
     settings = SimulationSettings(duration=10.0)
     result = _run_one(side, plant, controller, reference, settings)  # compile or load
     path = str(result.metadata.get("path"))
-    seconds = _best(lambda: _run_one(side, plant, controller, reference, settings), 10)
+    seconds = best_of(lambda: _run_one(side, plant, controller, reference, settings), 10)
     return {"seconds": seconds, "path": path}  # type: ignore[dict-item]
 
 
@@ -161,7 +154,7 @@ def _child_panda(side: str, seconds: float) -> dict[str, float]:
     _run_one(side, plant, controller, reference, SimulationSettings(duration=0.05))
     settings = SimulationSettings(duration=seconds)
     result = _run_one(side, plant, controller, reference, settings)
-    wall = _best(lambda: _run_one(side, plant, controller, reference, settings), 2)
+    wall = best_of(lambda: _run_one(side, plant, controller, reference, settings), 2)
     return {"per_second": wall / seconds, "path": str(result.metadata.get("path"))}  # type: ignore[dict-item]
 
 
@@ -230,15 +223,7 @@ class Side:
         self.kernels, self.numba = scratch / f"{name}-kernels", scratch / f"{name}-numba"
 
     def env(self) -> dict[str, str]:
-        env = dict(os.environ)
-        env.update(
-            PYTHONPATH=str(self.src),
-            NDOB_KERNEL_DIR=str(self.kernels),
-            NUMBA_CACHE_DIR=str(self.numba),
-            NUMBA_NUM_THREADS=THREADS,
-            MPLBACKEND="Agg",
-        )
-        return env
+        return side_env(self.src, self.kernels, self.numba, THREADS)
 
     def clear(self) -> None:
         for folder in (self.kernels, self.numba):
@@ -272,21 +257,6 @@ class Side:
         return time.perf_counter() - start
 
 
-def _worktree(rev: str, where: Path) -> Path | None:
-    try:
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), rev],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-    except (OSError, subprocess.CalledProcessError) as exc:
-        detail = getattr(exc, "stderr", "") or str(exc)
-        print(f"baseline {rev} not available ({detail.strip()}); printing new figures only")
-        return None
-    return where / "src"
-
-
 def _row(label: str, new: float, old: float | None, unit: str, note: str = "") -> None:
     ratio = f"{new / old:8.2f}" if old else f"{'':>8}"
     shown_old = f"{old:12.4g}" if old is not None else f"{'-':>12}"
@@ -312,8 +282,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="ndob-bench-") as tmp:
         scratch = Path(tmp)
         new = Side("new", ROOT / "src", scratch)
-        old_src = _worktree(args.baseline, scratch / "baseline")
-        old = Side("old", old_src, scratch) if old_src else None
+        old_root = worktree(args.baseline, scratch / "baseline")
+        old = Side("old", old_root / "src", scratch) if old_root else None
         try:
             print(f"baseline {args.baseline}, {THREADS} threads, python {sys.version.split()[0]}")
             print(f"{'':<20} {'new':>12} {'baseline':>12} {'ratio':>8}  {'unit':<18} note")
@@ -382,9 +352,9 @@ def main() -> None:
                     f"{panda_count} x 10 s; baseline extrapolated from one Python run",
                 )
         finally:
-            if old_src:
+            if old_root:
                 subprocess.run(
-                    ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old_src.parent)],
+                    ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old_root)],
                     check=False,
                     capture_output=True,
                 )

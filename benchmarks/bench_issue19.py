@@ -67,6 +67,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from benchkit import best as best_of
+from benchkit import side_env, worktree
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 #: The commit issue 19's "then" figures describe.
@@ -98,15 +101,6 @@ ROWS = {
 # for the optional breakdown of the SCARA run.
 
 
-def _best(fn: Callable[[], Any], repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def _child_scara(plant_step: float, repeat: int) -> dict[str, Any]:
     import ndob
     from bench_engine import _paper_loop
@@ -131,7 +125,7 @@ def _child_scara(plant_step: float, repeat: int) -> dict[str, Any]:
     best = dict.fromkeys(parts, float("inf"))
     for _ in range(repeat):
         for name, fn in parts.items():
-            best[name] = min(best[name], _best(fn, 1))
+            best[name] = min(best[name], best_of(fn, 1))
     return {**best, "path": str(result.metadata.get("path"))}
 
 
@@ -139,7 +133,7 @@ def _child_hand(plant_step: float, repeat: int) -> dict[str, Any]:
     import handwritten_scara
 
     handwritten_scara.simulate(plant_step, 0.01)  # compile or load
-    return {"seconds": _best(lambda: handwritten_scara.simulate(plant_step, 10.0), repeat)}
+    return {"seconds": best_of(lambda: handwritten_scara.simulate(plant_step, 10.0), repeat)}
 
 
 def _child_panda_compile() -> dict[str, Any]:
@@ -152,7 +146,7 @@ def _child_panda_compile() -> dict[str, Any]:
     start = time.perf_counter()
     result = ndob.simulate(plant, controller, reference, settings)
     first = time.perf_counter() - start
-    again = _best(lambda: ndob.simulate(plant, controller, reference, settings), 1)
+    again = best_of(lambda: ndob.simulate(plant, controller, reference, settings), 1)
     return {"seconds": first - again, "path": str(result.metadata.get("path"))}
 
 
@@ -183,9 +177,9 @@ def _child_mujoco(duration: float, repeat: int) -> dict[str, Any]:
         ndob.simulate(plant, controller, reference, short)
     # The compiled run, 100 times shorter, is timed before and after MuJoCo's: a burst of
     # load on the machine during its few milliseconds would otherwise swing the ratio.
-    fast = _best(lambda: ndob.simulate(rigid, controller, reference, settings), 10)
-    slow = _best(lambda: ndob.simulate(mujoco, controller, reference, settings), repeat)
-    fast = min(fast, _best(lambda: ndob.simulate(rigid, controller, reference, settings), 10))
+    fast = best_of(lambda: ndob.simulate(rigid, controller, reference, settings), 10)
+    slow = best_of(lambda: ndob.simulate(mujoco, controller, reference, settings), repeat)
+    fast = min(fast, best_of(lambda: ndob.simulate(rigid, controller, reference, settings), 10))
     path = ndob.simulate(mujoco, controller, reference, short).metadata.get("path")
     return {"ratio": slow / fast, "mujoco": slow, "compiled": fast, "path": str(path)}
 
@@ -218,15 +212,7 @@ class Side:
         self._runs = 0
 
     def env(self) -> dict[str, str]:
-        env = dict(os.environ)
-        env.update(
-            PYTHONPATH=str(self.root / "src"),  # the child script itself sits in HERE
-            NDOB_KERNEL_DIR=str(self.kernels),
-            NUMBA_CACHE_DIR=str(self.numba),
-            NUMBA_NUM_THREADS=THREADS,
-            MPLBACKEND="Agg",
-        )
-        return env
+        return side_env(self.root / "src", self.kernels, self.numba, THREADS)
 
     def clear(self) -> None:
         """Empty kernel and numba cache folders: a new user's first run."""
@@ -272,21 +258,6 @@ class Side:
         if proc.returncode != 0:
             raise RuntimeError(f"{self.name} ndob {' '.join(args)} failed:\n{proc.stderr[-4000:]}")
         return seconds
-
-
-def _worktree(rev: str, where: Path) -> Path | None:
-    try:
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), rev],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-    except (OSError, subprocess.CalledProcessError) as exc:
-        detail = getattr(exc, "stderr", "") or str(exc)
-        print(f"baseline {rev} not available ({detail.strip()}); printing new figures only")
-        return None
-    return where
 
 
 def _shown(value: float | None, unit: str) -> str:
@@ -482,7 +453,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory(prefix="ndob-issue19-") as tmp:
         scratch = Path(tmp)
-        old_root = _worktree(args.baseline, scratch / "baseline")
+        old_root = worktree(args.baseline, scratch / "baseline")
         sides = [Side("new", ROOT, scratch)]
         if old_root is not None:
             sides.append(Side("baseline", old_root, scratch))

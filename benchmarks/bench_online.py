@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from benchkit import best as best_of
 from ndob.logs import RobotLog
 from ndob.logs.replay import replay, replay_module
 from ndob.logs.replay_spec import pack_replay
@@ -55,15 +56,6 @@ def _log(model: object, count: int, seed: int = 0) -> RobotLog:
     return RobotLog(t, q, tau, names, dq=dq, source="generated", period=PERIOD)
 
 
-def _best(fn: object, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()  # type: ignore[operator]
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def observer_rows(
     label: str, observer: Any, model: Any, log: RobotLog, repeat: int
 ) -> list[tuple[str, float, float]]:
@@ -82,7 +74,7 @@ def observer_rows(
             observer.estimate(x, s, PERIOD)
             x = observer.step(x, s, log.tau[k], PERIOD)
 
-    per_base = _best(baseline, repeat) / len(samples)
+    per_base = best_of(baseline, repeat) / len(samples)
     estimator = Estimator(model, observer, PERIOD)
     rows_q = [np.ascontiguousarray(v) for v in log.q]
     rows_dq = [np.ascontiguousarray(v) for v in log.dq]  # type: ignore[union-attr]
@@ -96,7 +88,7 @@ def observer_rows(
         for k in range(updates):
             update(rows_q[k], rows_dq[k], rows_tau[k])
 
-    per_online = _best(online, repeat) / updates
+    per_online = best_of(online, repeat) / updates
     spec = pack_replay(model, observer, None, label)
     module = replay_module(spec, "compiled")
     n = log.n_joints
@@ -104,9 +96,9 @@ def observer_rows(
     args = (spec.ints, spec.floats, spec.work(), *(np.ascontiguousarray(a) for a in arrays))
     tail = (False, np.zeros((updates, 0)), np.zeros((updates, n)), np.zeros((updates, n)))
     module.replay_loop(*args, *tail)  # compiled / loaded before timing
-    per_loop = _best(lambda: module.replay_loop(*args, *tail), repeat) / updates
+    per_loop = best_of(lambda: module.replay_loop(*args, *tail), repeat) / updates
     replay(log, model, {label: observer})
-    per_call = _best(lambda: replay(log, model, {label: observer}), repeat) / updates
+    per_call = best_of(lambda: replay(log, model, {label: observer}), repeat) / updates
     return [
         (f"{label}: Observer.step + estimate (baseline)", per_base, 1.0),
         (f"{label}: Estimator.update from Python", per_online, per_online / per_base),
@@ -139,7 +131,7 @@ def panda_log_row(repeat: int) -> str:
     log = load_panda_excitation(folder, time_base="ticks")
     kinds = [name for name in default().names("observer") if name != "none"]
     replay(log, model, kinds, bandwidth=20.0)  # compiled / loaded before timing
-    seconds = _best(lambda: replay(log, model, kinds, bandwidth=20.0), repeat)
+    seconds = best_of(lambda: replay(log, model, kinds, bandwidth=20.0), repeat)
     return (
         f"replay, Panda log ({log.n_samples} samples, {log.duration:.1f} s), "
         f"{len(kinds)} observers in one call: {seconds:.3f} s "
