@@ -26,11 +26,15 @@ from ndob.plots.timeseries import disturbance_figure, joint_positions_figure
 __all__ = ["decimated", "disturbance_figure", "joint_positions_figure", "save_figure"]
 
 
+#: What `save_figure` writes by default: a raster to look at, a vector to print.
+FIGURE_FORMATS = ("png", "svg")
+
+
 def save_figure(
     fig: Figure,
     directory: str | Path | OutputFolder,
     stem: str,
-    formats: tuple[str, ...] = ("png", "svg"),
+    formats: tuple[str, ...] = FIGURE_FORMATS,
     dpi: int = 130,
 ) -> list[Path]:
     """Write `<stem>.<format>` for each format (atomically), close the figure, return paths."""
