@@ -322,7 +322,7 @@ def stage_lines(scenario: Scenario, design: CompareDesign) -> list[str]:
 
 #: The names `write_report` writes in the output folder, refused up front if one is a link
 #: (`ndob compare` checks them before it compiles and runs anything).
-WRITES = ("compare.md", "timing.json", "figures")
+WRITES = ("compare.md", "report.html", "timing.json", "figures")
 
 
 def write_report(

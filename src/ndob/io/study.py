@@ -134,6 +134,7 @@ FIG2, FIG3 = "fig2_joint_positions", "fig3_disturbances"
 #: The names `run_study` writes in its output folder (each refused up front if a link).
 WRITES = (
     "report.md",
+    "report.html",
     "metrics.json",
     "timeseries",
     *(f"{stem}.{fmt}" for stem in (FIG2, FIG3) for fmt in FIGURE_FORMATS),
