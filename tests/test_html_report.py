@@ -7,8 +7,8 @@ chromium, driven by selenium): each page loads with no console error, every imag
 decoded (natural size > 0), every table has the Markdown's rows, and a click on any header
 sorts that column (numbers by value, then text), a second click the other way.
 
-The three reports come from small runs: the paper's scenario for 0.5 s, a two-observer
-comparison on the planar arm, and the UR10 contact log bundled with ndob.
+The three reports come from small runs: the paper's scenario for 0.5 s, test_compare's
+three observers on the planar arm, and the UR10 contact log bundled with ndob.
 """
 
 from __future__ import annotations
@@ -26,46 +26,9 @@ from ndob.cli import main
 from ndob.errors import ConfigError
 from ndob.io.html import render, write_html
 from ndob.scenario import bundled_scenario
+from test_compare import SCENARIO as COMPARE
 
 APT = "apt-get install -y chromium chromium-driver"
-
-COMPARE = """
-[scenario]
-name = "tiny_compare"
-description = "Three observers on a planar arm, for the report test."
-[simulation]
-duration = 0.6
-control_period = 1e-3
-plant_step = 5e-4
-[noise]
-position_std = 1e-5
-velocity_std = 1e-3
-seed = 4
-[plant]
-model = "planar2r"
-[controller]
-model = "planar2r"
-law = "computed_torque"
-kp = 100.0
-kv = 20.0
-[reference]
-kind = "sinusoid"
-amplitude = [0.3, 0.2]
-frequency = [0.5, 0.7]
-[cases.dob]
-observer = "momentum"
-[compare]
-observers = ["none", "paper", "momentum"]
-bandwidth = 25.0
-noise_levels = [0.0, 1.0]
-seeds = 2
-tradeoff_bandwidths = [10.0, 40.0]
-settle = 0.1
-[compare.cases.quiet]
-terms = []
-[compare.cases.step]
-terms = [{ kind = "step", time = 0.3, before = 0.0, after = [2.0, 1.0] }]
-"""
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +41,7 @@ def reports(tmp_path_factory) -> dict[str, tuple[Path, Path]]:  # type: ignore[n
     )
     assert main(["run", str(paper), "--out", str(folder / "run"), "--quiet"]) == 0
     compare = folder / "compare.toml"
-    compare.write_text(COMPARE)
+    compare.write_text(COMPARE)  # test_compare's: its loops are compiled once for both
     args = ["--workers", "1", "--no-timing", "--quiet"]
     assert main(["compare", str(compare), "--out", str(folder / "cmp"), *args]) == 0
     contacts = Path(ndob.__file__).parent / "data" / "ur10" / "contacts.toml"

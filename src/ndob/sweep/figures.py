@@ -54,8 +54,11 @@ def error_bands(runs: Mapping[str, Sequence[SimulationResult]], title: str = "")
     first = next(iter(runs.values()))[0]
     fig, axes = joint_grid(None, first.n_joints, sharex=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    positive = np.zeros(first.n_joints, dtype=bool)  # a log axis needs a value above 0
     for c, (case, case_runs) in enumerate(runs.items()):
         t, err = _stack_errors(case_runs)
+        with np.errstate(invalid="ignore"):
+            positive |= np.any(err > 0, axis=(0, 1))
         color = colors[c % len(colors)]
         with np.errstate(all="ignore"):
             lo, p10, med, p90, hi = np.nanpercentile(err, [0, 10, 50, 90, 100], axis=0)
@@ -67,7 +70,8 @@ def error_bands(runs: Mapping[str, Sequence[SimulationResult]], title: str = "")
             )
     for j, ax in enumerate(axes):
         unit = joint_units(first.joint_kinds[j])[0]
-        ax.set_yscale("log")
+        if positive[j]:  # a joint held exactly on its reference keeps a linear axis at 0
+            ax.set_yscale("log")
         ax.set_ylabel(f"|Δ{first.joint_names[j]}| [{unit}]")
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=7, loc="best")
