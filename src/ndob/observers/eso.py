@@ -21,7 +21,7 @@ estimated as f̂(t)/f = 1 − e^{−ω_o t}(1 + ω_o t + (ω_o t)²/2): error or
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -34,6 +34,7 @@ from ndob.engine.jit import kernel
 from ndob.errors import ConfigError, UnstableSampledLoop
 from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
+from ndob.observers import sampled_loop
 
 # f = (ω_o, β₁, β₂, β₃, form: 0.0 euler, 1.0 exact, 2.0 current);
 # state x = (q̂ (n), v̂ (n), f̂ (n)), and for "current" a pending-correction flag (1).
@@ -212,6 +213,7 @@ class ExtendedStateObserver(Observer):
     model: Model
     omega: float
     discretization: Discretization = "current"
+    check_sampled: bool = True
 
     error_order: ClassVar[int] = 3
     kernels = ObserverKernels(eso_initial, eso_estimate, eso_update, eso_derivative)
@@ -233,14 +235,24 @@ class ExtendedStateObserver(Observer):
                 "ExtendedStateObserver discretization must be 'exact', 'current' or 'euler', "
                 f"got {self.discretization!r}"
             )
+        if not isinstance(self.check_sampled, bool):
+            raise ConfigError(
+                f"ExtendedStateObserver check_sampled must be True or False, got "
+                f"{self.check_sampled!r}"
+            )
 
     @classmethod
     def from_bandwidth(
-        cls, model: Model, bandwidth: float, *, discretization: Discretization = "current"
+        cls,
+        model: Model,
+        bandwidth: float,
+        *,
+        discretization: Discretization = "current",
+        check_sampled: bool = True,
     ) -> ExtendedStateObserver:
         """ω_o = bandwidth: the three poles of the estimation error at −ω (Gao 2003)."""
         omega = require_positive(bandwidth, "ExtendedStateObserver bandwidth")
-        return cls(model, omega, discretization)
+        return cls(model, omega, discretization, check_sampled)
 
     @property
     def n_joints(self) -> int:
@@ -248,19 +260,36 @@ class ExtendedStateObserver(Observer):
 
     def check_loop(self, law: Any, settings: Any, q0: Any) -> None:
         """Refuse a control period at which the update is unstable (Euler: ω_o T ≥ 2, an
-        `UnstableSampledLoop`) or not finite (a `ConfigError`)."""
-        period = settings.control_period
+        `UnstableSampledLoop`) or not finite (a `ConfigError`), then a loop whose sampled
+        closed loop with `law`, linearised at q0, has spectral radius ≥ 1
+        (`ndob.observers.sampled_loop`; docs/observers.md). `check_sampled=False` skips the
+        stability checks."""
+        self._check_own_update(settings.control_period)
+        if not self.check_sampled:
+            return
+        sampled_loop.refuse_if_unstable(
+            self,
+            law,
+            sampled_loop.rest_point(self.model, q0, settings.control_period),
+            f"ExtendedStateObserver ({self.discretization})",
+            "omega",
+            self.omega,
+            lambda w: replace(self, omega=w),
+            lambda w: f"β = ({3 * w:.4g}, {3 * w * w:.4g}, {w**3:.4g})",
+        )
+
+    def _check_own_update(self, period: float) -> None:
         wt = self.omega * period
         key = "omega (scenario key omega, or bandwidth)"
         if self.discretization == "euler":
-            if wt >= 2.0:
+            if wt >= 2.0 and self.check_sampled:
                 raise UnstableSampledLoop(
                     f"the ExtendedStateObserver's forward-Euler update is unstable at control "
                     f"period {period:g} s: its error recursion has the triple eigenvalue "
                     f"1 − ω_o T = {1.0 - wt:.3g} (ω_o T = {wt:.3g} ≥ 2); lower {key} below "
                     f"2/T = {2.0 / period:.4g} rad/s, shorten the control period, or use "
                     "discretization = 'current' or 'exact' (stable for every ω_o T) "
-                    "(simulate(..., unstable='run') runs it anyway)"
+                    "(simulate(..., unstable='run') or check_sampled=False runs it anyway)"
                 )
             return
         if self.discretization == "exact":

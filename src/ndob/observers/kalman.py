@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.linalg import solve_discrete_are
 
 from ndob import fields as F
 from ndob._validate import FloatArray, as_vector, require_positive
@@ -38,6 +39,7 @@ from ndob.engine.jit import kernel
 from ndob.errors import ConfigError, ShapeError
 from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
+from ndob.observers import sampled_loop
 from ndob.observers.kernels import generalized_momentum, momentum_input
 
 # f = (q_p (n), q_d (n), r (n), P₀,pp (n), P₀,pd (n), P₀,dd (n));
@@ -161,6 +163,7 @@ class KalmanDisturbanceObserver(Observer):
     initial_cross: FloatArray
     initial_disturbance: FloatArray
     sample_time: float | None = None
+    check_sampled: bool = True
 
     error_order: ClassVar[int] = 2
     kernels = ObserverKernels(kalman_initial, kalman_estimate, kalman_update)
@@ -197,6 +200,10 @@ class KalmanDisturbanceObserver(Observer):
                 "sample_time",
                 require_positive(self.sample_time, "Kalman observer sample_time"),
             )
+        if not isinstance(self.check_sampled, bool):
+            raise ConfigError(
+                f"Kalman observer check_sampled must be True or False, got {self.check_sampled!r}"
+            )
 
     @classmethod
     def create(
@@ -210,6 +217,7 @@ class KalmanDisturbanceObserver(Observer):
         initial_cross: ArrayLike = 0.0,
         initial_disturbance: ArrayLike = 1.0,
         sample_time: float | None = None,
+        check_sampled: bool = True,
     ) -> KalmanDisturbanceObserver:
         """The filter from its variances; P₀,pp defaults to r (p̂₀ is one measurement)."""
         return cls(
@@ -221,6 +229,7 @@ class KalmanDisturbanceObserver(Observer):
             initial_cross,  # type: ignore[arg-type]
             initial_disturbance,  # type: ignore[arg-type]
             sample_time,
+            check_sampled,
         )
 
     @classmethod
@@ -231,6 +240,7 @@ class KalmanDisturbanceObserver(Observer):
         *,
         sample_time: float | None = None,
         measurement: ArrayLike = 1.0,
+        check_sampled: bool = True,
     ) -> KalmanDisturbanceObserver:
         """The filter whose steady state has bandwidth ω at the control period T.
 
@@ -272,11 +282,70 @@ class KalmanDisturbanceObserver(Observer):
             b * r,
             c * r,
             period,
+            check_sampled,
         )
 
     @property
     def n_joints(self) -> int:
         return self.model.n_joints
+
+    def steady_prior(self, period: float) -> FloatArray:
+        """(P̄_pp, P̄_pd, P̄_dd) per joint, shape (3, n): the prior covariance the recursions
+        converge to at period T, the stabilising solution of the discrete algebraic Riccati
+        equation P̄ = A (P̄ − P̄Hᵀ(HP̄Hᵀ + r)⁻¹HP̄) Aᵀ + diag(q_p, q_d) (scipy's
+        `solve_discrete_are`; it exists for q_d > 0, r > 0: (A, H) is observable and the
+        random walk reaches both states)."""
+        a = np.array([[1.0, period], [0.0, 1.0]])
+        h = np.array([[1.0], [0.0]])
+        out = np.zeros((3, self.n_joints))
+        for j in range(self.n_joints):
+            noise = np.diag([self.process_momentum[j], self.process_disturbance[j]])
+            p = solve_discrete_are(a.T, h, noise, np.array([[self.measurement[j]]]))
+            out[:, j] = (p[0, 0], p[0, 1], p[1, 1])
+        return out
+
+    def steady_state(self, period: float) -> FloatArray:
+        """The state at rest with the covariance at `steady_prior` (the operating point of
+        `ndob.observers.sampled_loop`)."""
+        n = self.n_joints
+        x = np.zeros(5 * n)
+        x[2 * n :] = self.steady_prior(period).reshape(-1)
+        return x
+
+    def steady_bandwidth(self, period: float) -> float:
+        """−ln ρ / T of the steady-state filter's error dynamics (I − K̄H)A, the slowest joint:
+        the bandwidth `from_bandwidth` matches."""
+        a = np.array([[1.0, period], [0.0, 1.0]])
+        prior = self.steady_prior(period)
+        rates = []
+        for j in range(self.n_joints):
+            pp, pd = prior[0, j], prior[1, j]
+            gain = np.array([[pp], [pd]]) / (pp + self.measurement[j])
+            step = (np.eye(2) - gain @ np.array([[1.0, 0.0]])) @ a
+            rates.append(-math.log(float(np.max(np.abs(np.linalg.eigvals(step))))) / period)
+        return min(rates)
+
+    def check_loop(self, law: Any, settings: Any, q0: FloatArray) -> None:
+        """Refuse a loop whose sampled closed loop with `law`, linearised at q0 with the
+        covariance at its steady state, has spectral radius ≥ 1 (`ndob.observers.
+        sampled_loop`; docs/observers.md: for q_d, r > 0 the steady filter is stable, so
+        this guards the loop, not the filter). `check_sampled=False` skips it."""
+        if not self.check_sampled:
+            return
+        period = settings.control_period
+        measurement = self.measurement
+        sampled_loop.refuse_if_unstable(
+            self,
+            law,
+            sampled_loop.rest_point(self.model, q0, period),
+            "Kalman disturbance observer",
+            "bandwidth",
+            self.steady_bandwidth(period),
+            lambda w: KalmanDisturbanceObserver.from_bandwidth(
+                self.model, w, sample_time=period, measurement=measurement
+            ),
+            lambda w: f"q_d / r = {matched_ratio(w, period):.4g}, q_p = 0",
+        )
 
     def pack(self) -> Packed:
         """(q_p, q_d, r, P₀,pp, P₀,pd, P₀,dd), n each."""

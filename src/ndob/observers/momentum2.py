@@ -51,6 +51,7 @@ from ndob.engine.linalg import sign
 from ndob.errors import ConfigError, ShapeError
 from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
+from ndob.observers import sampled_loop
 from ndob.observers.bandwidth import require_bandwidth
 from ndob.observers.kernels import generalized_momentum, momentum_input
 from ndob.observers.stability import refuse_second_order
@@ -143,6 +144,45 @@ def _matched(bandwidth: float, damping: float, what: str) -> tuple[float, float]
     return pair
 
 
+def _require_flag(value: Any, what: str) -> None:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{what} check_sampled must be True or False, got {value!r}")
+
+
+def _refuse_closed_loop(
+    observer: Any,
+    k1: FloatArray,
+    k2: FloatArray,
+    law: Any,
+    period: float,
+    q0: FloatArray,
+    what: str,
+    keys: tuple[str, str],
+) -> None:
+    """`sampled_loop.refuse_if_unstable` for the linear gains (K₁, K₂) = (k1, k2), scaled
+    together as a bandwidth ω = max √K₂ (K₁ ∝ ω, K₂ ∝ ω²: the damping kept)."""
+    omega = float(np.sqrt(np.max(k2)))
+    model = observer.model
+
+    def scaled(w: float) -> tuple[FloatArray, FloatArray]:
+        return k1 * (w / omega), k2 * (w / omega) ** 2
+
+    def describe(w: float) -> str:
+        a, b = scaled(w)
+        return f"{keys[0]} = {np.max(a):.4g}, {keys[1]} = {np.max(b):.4g} on the fastest joint"
+
+    sampled_loop.refuse_if_unstable(
+        observer,
+        law,
+        sampled_loop.rest_point(model, q0, period),
+        what,
+        f"bandwidth √{keys[1]}",
+        omega,
+        lambda w: SecondOrderMomentumObserver(model, *scaled(w)),
+        describe,
+    )
+
+
 def _pack(k1: FloatArray, k2: FloatArray, k3: FloatArray, k4: FloatArray) -> Packed:
     n = k1.shape[0]
     return Packed(np.concatenate((k1, k2, k3, k4)), workspace=3 * n, state=2 * n)
@@ -186,6 +226,7 @@ class SecondOrderMomentumObserver(Observer):
     model: Model
     k1: FloatArray
     k2: FloatArray
+    check_sampled: bool = True
 
     kernels = _KERNELS
     needs: ClassVar[frozenset[str]] = _NEEDS
@@ -197,6 +238,7 @@ class SecondOrderMomentumObserver(Observer):
         n = model.n_joints
         object.__setattr__(self, "k1", _per_joint(self.k1, n, "second-order observer K1", True))
         object.__setattr__(self, "k2", _per_joint(self.k2, n, "second-order observer K2", True))
+        _require_flag(self.check_sampled, "SecondOrderMomentumObserver")
 
     @classmethod
     def create(cls, model: Model, k1: ArrayLike, k2: ArrayLike) -> SecondOrderMomentumObserver:
@@ -217,11 +259,25 @@ class SecondOrderMomentumObserver(Observer):
 
     def check_loop(self, law: Any, settings: Any, q0: FloatArray) -> None:
         """Refuse a control period at which the error recursion is unstable (Jury's test,
-        `ndob.observers.stability`; ωT < 2 at ζ = 1)."""
+        `ndob.observers.stability`; ωT < 2 at ζ = 1), then a loop whose sampled closed loop
+        with `law`, linearised at q0, has spectral radius ≥ 1 (`ndob.observers.sampled_loop`).
+        `check_sampled=False` skips both."""
+        if not self.check_sampled:
+            return
         refuse_second_order(
             self.k1,
             self.k2,
             settings.control_period,
+            "second-order momentum observer",
+            ("K1", "K2"),
+        )
+        _refuse_closed_loop(
+            self,
+            self.k1,
+            self.k2,
+            law,
+            settings.control_period,
+            q0,
             "second-order momentum observer",
             ("K1", "K2"),
         )
@@ -283,6 +339,7 @@ class SuperTwistingObserver(Observer):
     k2: FloatArray
     k3: FloatArray
     k4: FloatArray
+    check_sampled: bool = True
 
     kernels = _KERNELS
     needs: ClassVar[frozenset[str]] = _NEEDS
@@ -302,6 +359,7 @@ class SuperTwistingObserver(Observer):
                     f"super-twisting {a} and {b} must be both 0 or both > 0 on each joint, "
                     f"got {a} = {gains[a].tolist()}, {b} = {gains[b].tolist()}"
                 )
+        _require_flag(self.check_sampled, "SuperTwistingObserver")
         if np.any((gains["k1"] == 0.0) & (gains["k3"] == 0.0)):
             raise ConfigError(
                 "super-twisting k1, k2 (sliding) or k3, k4 (linear) must be > 0 on each joint; "
@@ -335,11 +393,33 @@ class SuperTwistingObserver(Observer):
 
     def check_loop(self, law: Any, settings: Any, q0: FloatArray) -> None:
         """Refuse a control period at which the linear part's error recursion is unstable
-        (as `SecondOrderMomentumObserver`, with K₁ = k₃, K₂ = k₄); the sliding terms are not
-        checked."""
-        refuse_second_order(
-            self.k3, self.k4, settings.control_period, "super-twisting observer", ("k3", "k4")
-        )
+        (as `SecondOrderMomentumObserver`, with K₁ = k₃, K₂ = k₄), alone and, when every
+        joint has one, with the loop closed (`ndob.observers.sampled_loop`). The sliding
+        terms are nonlinear: at large errors their gain relative to e vanishes
+        (k₁|e|^{1/2}/|e|, k₂/|e| → 0), so the linear part decides whether the sampled loop
+        diverges; near e = 0 they chatter with the bounded band of docs/observers.md.
+        `check_sampled=False` skips it."""
+        if not self.check_sampled:
+            return
+        period = settings.control_period
+        refuse_second_order(self.k3, self.k4, period, "super-twisting observer", ("k3", "k4"))
+        if np.all(self.k3 > 0.0):
+            linear = SecondOrderMomentumObserver(self.model, self.k3, self.k4)
+            _refuse_closed_loop(
+                linear,
+                self.k3,
+                self.k4,
+                law,
+                period,
+                q0,
+                "super-twisting observer's linear part",
+                ("k3", "k4"),
+            )
+
+    def chattering_band(self, period: float) -> FloatArray:
+        """k₂ T per joint: how far σ moves in one period once e slides (docs/observers.md:
+        after convergence |τ̂_d − τ_d| stays within about 1.5 k₂T)."""
+        return np.asarray(self.k2) * float(period)
 
     def pack(self) -> Packed:
         return _pack(self.k1, self.k2, self.k3, self.k4)
