@@ -72,5 +72,5 @@ def refuse_second_order(
                 f"needs T {keys[1]} < {keys[0]}, T {keys[0]} − T² {keys[1]} < 2 and "
                 f"4 − 2T {keys[0]} + T² {keys[1]} > 0 (at {keys[0]} = 2ω, {keys[1]} = ω²: "
                 f"ω < 2/T = {2.0 / period:.4g} rad/s); lower the gains or the bandwidth, or "
-                f"shorten the control period ({_RUN_ANYWAY})"
+                f"shorten the control period ({_RUN_ANYWAY}, and so does check_sampled=False)"
             )
