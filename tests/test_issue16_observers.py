@@ -307,11 +307,16 @@ def test_an_eso_whose_euler_update_is_unstable_is_refused_naming_the_key_and_the
     with pytest.raises(UnstableSampledLoop, match=r"omega.*bandwidth.*2/T = 2000 rad/s"):
         ndob.simulate(plant, euler, ref, _settings())
     q0 = np.zeros(1)
-    ExtendedStateObserver(model, 1999.0, "euler").check_loop(law, _settings(), q0)
     with pytest.raises(UnstableSampledLoop, match="triple eigenvalue"):
         ExtendedStateObserver(model, 2000.0, "euler").check_loop(law, _settings(), q0)
-    for form in ("exact", "current"):
-        ExtendedStateObserver(model, 5000.0, form).check_loop(law, _settings(), q0)  # type: ignore[arg-type]
+    # Its own recursion is stable below ω_o T = 2, but with the loop closed (q̈ = b + f feeds
+    # the law's torque back into the error) the bound is lower, and the exact form, stable
+    # alone for every ω_o T, breaks too (tests/test_sampled_loop.py); the current form is
+    # decoupled from the law and stays stable.
+    for form in ("euler", "exact"):
+        with pytest.raises(UnstableSampledLoop, match="with the control loop closed"):
+            ExtendedStateObserver(model, 1999.0, form).check_loop(law, _settings(), q0)  # type: ignore[arg-type]
+    ExtendedStateObserver(model, 5000.0, "current").check_loop(law, _settings(), q0)
 
 
 @pytest.mark.parametrize("name", ["momentum", "acceleration"])

@@ -357,7 +357,27 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", required=True, help="output directory")
     ex.add_argument("--no-figures", action="store_true", help="skip the figure")
     ex.set_defaults(func=_cmd_excite)
+    _tune_parser(sub)
     return parser
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from ndob.tune.cli import run_from_cli
+
+    return run_from_cli(args)
+
+
+def _tune_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """`ndob tune`; its arguments live in `ndob.tune.cli` (argparse only, no numerics)."""
+    from ndob.tune.cli import add_arguments
+
+    tune = sub.add_parser(
+        "tune",
+        help="recommend each observer family's bandwidth for a delay, noise or detection "
+        "requirement, with the predicted delay, τ̂ noise and stability margin",
+    )
+    add_arguments(tune)
+    tune.set_defaults(func=_cmd_tune)
 
 
 def _one_line(exc: BaseException) -> str:
