@@ -95,7 +95,18 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # Scenario files (the sensing presets are tables of a scenario file).
     ("scenario", ("ndob.scenario.*", "ndob.sensing.presets")),
     # What reads scenarios, logs and results: reports, comparisons, sweeps, identification.
-    ("tools", ("ndob.io.*", "ndob.compare.*", "ndob.sweep.*", "ndob.identify.*", "ndob.logs.*")),
+    # ... and gain tuning, which simulates its recommendations and reads scenarios and logs.
+    (
+        "tools",
+        (
+            "ndob.io.*",
+            "ndob.compare.*",
+            "ndob.sweep.*",
+            "ndob.identify.*",
+            "ndob.logs.*",
+            "ndob.tune.*",
+        ),
+    ),
     # The command line and the package's face.
     ("entry points", ("ndob", "ndob.__main__", "ndob.cli")),
 )

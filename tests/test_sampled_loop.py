@@ -228,3 +228,21 @@ def test_second_order_boundary_against_the_simulated_loop() -> None:
         SecondOrderMomentumObserver(ROD, 2 * 2100.0, 2100.0**2, check_sampled=False)
     )
     assert diverged
+
+
+@pytest.mark.parametrize(("kp", "kv"), [(16.0, 6.0), (100.0, 20.0), (400.0, 40.0)])
+def test_exact_eso_boundary_is_its_ramp_bias_against_the_damping(kp: float, kv: float) -> None:
+    """The exact form's held q_k biases f̂ by −ω³T²q̇/12 (docs/observers.md), so τ̂ = M f̂
+    feeds back −M ω³T²/12 q̇: the law's K_v is cut to K_v − ω³T²/12, and the loop breaks near
+    ω = (12 K_v/T²)^{1/3} (to within the O(ωT) terms left out)."""
+    law = ComputedTorque.create(ROD, kp, kv)
+
+    def rho(w: float) -> float:
+        obs = ExtendedStateObserver(ROD, w, "exact", check_sampled=False)
+        return closed_loop(obs, law, POINT).radius() - 1.0
+
+    grid = np.geomspace(100.0, 3000.0, 100)
+    values = [rho(w) for w in grid]
+    i = next(k for k in range(len(grid) - 1) if values[k] < 0.0 <= values[k + 1])
+    edge = brentq(rho, grid[i], grid[i + 1])
+    assert edge == pytest.approx((12.0 * kv / T**2) ** (1.0 / 3.0), rel=0.03)

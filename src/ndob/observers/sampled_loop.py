@@ -30,7 +30,7 @@ What follows from the matrices (`LoopMatrices`):
 - the response of τ̂ to a step of τ_d at a control instant is z_{k+1} = A z_k + B_d Δ
   from z₀ = 0, τ̂_k = C z_k (τ̂ at the step instant has not seen it yet);
 - with noise on and τ_d constant, the stationary covariance P of z solves the discrete
-  Lyapunov equation P = A P Aᵀ + B Σ Bᵀ (Σ = diag(σ_q², σ_v²)), and
+  Lyapunov equation P = A P Aᵀ + B Σ Bᵀ (Σ = diag(σ_q², σ_v²); summed by doubling), and
   cov τ̂ = C P Cᵀ + D Σ Dᵀ (n_k is independent of z_k).
 
 With the model exact and K = 0 the loop is block triangular for the observers that cancel
@@ -45,7 +45,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_lyapunov
+from scipy.linalg import expm
 
 from ndob._validate import FloatArray
 from ndob.contracts import BIAS, DDQ, DQ, GRAV, MASS, MOM, SAMPLE_ROWS, Q
@@ -134,9 +134,22 @@ class LoopMatrices:
         d = np.hstack((self.output_position_noise * sq, self.output_velocity_noise * sv))
         if self.radius() >= 1.0:
             return np.full(n, np.inf)
-        p = solve_discrete_lyapunov(self.transition, b @ b.T)
+        p = _lyapunov(self.transition, b @ b.T)
         cov = self.output @ p @ self.output.T + d @ d.T
         return np.sqrt(np.maximum(np.diag(cov), 0.0))
+
+
+def _lyapunov(a: FloatArray, q: FloatArray) -> FloatArray:
+    """P = Σ_k A^k Q (A^k)ᵀ = A P Aᵀ + Q for ρ(A) < 1, by doubling (P ← P + A P Aᵀ, A ← A²):
+    no linear solve, so no trouble with the badly scaled states of a fast ESO."""
+    p, power = q.copy(), a.copy()
+    for _ in range(200):
+        step = power @ p @ power.T
+        p = p + step
+        power = power @ power
+        if np.max(np.abs(step)) <= 1e-17 * max(float(np.max(np.abs(p))), 1e-300):
+            return p
+    raise ConfigError("the noise covariance did not converge (a loop at the edge of stability)")
 
 
 def _plant(point: RestPoint) -> tuple[FloatArray, FloatArray]:

@@ -96,9 +96,11 @@ FAMILIES: tuple[Family, ...] = (
         "kalman",
         "Kalman filter, momentum + random walk",
         lambda s, w: KalmanDisturbanceObserver.from_bandwidth(
-            s.model, w, sample_time=s.control_period
+            s.model, w, sample_time=s.control_period, measurement=1.0
         ),
-        lambda s, w: {"bandwidth": w},
+        # r only scales P (the estimate does not depend on it); written out so that the
+        # scenario builds the same numbers
+        lambda s, w: {"bandwidth": w, "measurement": 1.0},
         lambda s, w: f"q_d/r = {_kalman_ratio(w, s.control_period):.4g}",
     ),
     Family(

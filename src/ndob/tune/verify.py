@@ -19,12 +19,11 @@ from typing import Any
 
 import numpy as np
 
-import ndob
 from ndob._validate import FloatArray
 from ndob.controllers import DisturbanceCompensated
 from ndob.disturbances import StepTorque
 from ndob.references import Step
-from ndob.simulation import RigidBodyPlant, SimulationSettings
+from ndob.simulation import RigidBodyPlant, SimulationSettings, simulate
 from ndob.simulation.settings import SensorNoise
 from ndob.tune.predict import FRACTION, Setup, crossing_time
 
@@ -69,7 +68,7 @@ def _run(
     settings = SimulationSettings(
         duration=duration, control_period=setup.control_period, noise=sensed
     )
-    return ndob.simulate(plant, DisturbanceCompensated(setup.law, observer), reference, settings)
+    return simulate(plant, DisturbanceCompensated(setup.law, observer), reference, settings)
 
 
 def measure(
