@@ -40,8 +40,8 @@ def table(result: Any) -> str:
     if result.theorem1 is not None:
         lines += [
             "",
-            f"Theorem 1 (K_p = {result.kp}, K_v = {result.kv}, the paper observer's "
-            f"α, γ = {setup.gamma:g}): {result.theorem1.summary()}",
+            f"K_p = {result.kp}, K_v = {result.kv} with the paper observer's α and "
+            f"γ = {setup.gamma:g}: {result.theorem1.summary()}",
         ]
     return "\n".join(lines)
 
