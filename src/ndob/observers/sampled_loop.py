@@ -306,10 +306,12 @@ def _check_linear(
     free: Any,
     name: str,
 ) -> None:
-    """Superposition at a larger perturbation: a kernel with |e|^{1/2} or sign(e) fails."""
+    """Superposition of a random perturbation: a kernel with |e|^{1/2} or sign(e) fails."""
     rng = np.random.default_rng(0)
-    z = rng.standard_normal(a.shape[1]) * 1e-3
-    u = rng.standard_normal(3 * n) * 1e-3
+    # ten times the columns' perturbation: a square root or a sign fails at any scale, a
+    # saturation (the sliding-mode law's boundary layer) stays inside its linear part
+    z = rng.standard_normal((a.shape[1],)) * (10 * _EPS)
+    u = rng.standard_normal((3 * n,)) * (10 * _EPS)
     dx = np.zeros(size)
     dx[free] = z[3 * n :]
     change, hat = run(z[: 3 * n], dx, u)
@@ -337,10 +339,15 @@ def _key(component: Any) -> bytes:
 
 def loop_radius(observer: Any, law: Any, point: RestPoint) -> float:
     """ρ(A) of `closed_loop`, remembered by value."""
-    parts = [_key(law), point.mass.tobytes(), point.stiffness.tobytes(), repr(point.period)]
+    parts = [
+        _key(law),
+        point.mass.tobytes(),
+        point.stiffness.tobytes(),
+        repr(point.period).encode(),
+    ]
     if observer is not None:
         parts.append(_key(observer))
-    key = b"|".join(p if isinstance(p, bytes) else p.encode() for p in parts)
+    key = b"|".join(parts)
     hit = _RADII.get(key)
     if hit is None:
         hit = closed_loop(observer, law, point).radius()

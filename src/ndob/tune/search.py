@@ -114,19 +114,19 @@ def recommend(fam: Family, setup: Setup, req: Requirement) -> Recommendation:
     ok = [req.met(p) for p in scanned]
     if not any(ok):
         stable = [p for p in scanned if p.stable]
-        best = ""
+        note = ""
         if stable:
             key = {"delay": lambda p: p.delay, "noise": lambda p: p.worst_noise}.get(
                 req.kind, lambda p: p.detection_delay
             )
             top = min(stable, key=key)
-            best = (
+            note = (
                 f"; the best stable bandwidth, {top.bandwidth:.4g} rad/s, gives delay "
                 f"{top.delay * 1e3:.4g} ms, noise {top.worst_noise:.3g}, detection "
                 f"{top.detection_delay * 1e3:.4g} ms"
             )
         return Recommendation(
-            fam, None, None, f"no stable bandwidth in [{LOWEST:g}, π/T] meets it{best}", scanned
+            fam, None, None, f"no stable bandwidth in [{LOWEST:g}, π/T] meets it{note}", scanned
         )
     if req.kind == "noise":
         # the largest passing grid point; bisect towards the next (failing) one
@@ -135,13 +135,13 @@ def recommend(fam: Family, setup: Setup, req: Requirement) -> Recommendation:
     else:
         i = min(k for k, v in enumerate(ok) if v)
         good, bad = grid[i], grid[i - 1] if i > 0 else None
-    best = scanned[i]
+    chosen = scanned[i]
     if bad is not None:
         while abs(good - bad) > 1e-3 * good:
             mid = math.sqrt(good * bad)
             p = _evaluate(fam, setup, mid, req, step)
             if req.met(p):
-                good, best = mid, p
+                good, chosen = mid, p
             else:
                 bad = mid
-    return Recommendation(fam, float(good), best, "", scanned)
+    return Recommendation(fam, float(good), chosen, "", scanned)
