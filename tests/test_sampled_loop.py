@@ -246,3 +246,17 @@ def test_exact_eso_boundary_is_its_ramp_bias_against_the_damping(kp: float, kv: 
     i = next(k for k in range(len(grid) - 1) if values[k] < 0.0 <= values[k + 1])
     edge = brentq(rho, grid[i], grid[i + 1])
     assert edge == pytest.approx((12.0 * kv / T**2) ** (1.0 / 3.0), rel=0.03)
+
+
+def test_a_pure_super_twisting_joint_is_not_refused_and_flags_are_checked() -> None:
+    """k₃ = k₄ = 0 (the pure algorithm): no linear part to check, the sampled algorithm
+    chatters in a bounded band (docs/observers.md); the flag must be a bool."""
+    SuperTwistingObserver(ROD, 5.0, 10.0, 0.0, 0.0).check_loop(LAW, settings(), np.zeros(1))
+    assert SuperTwistingObserver(ROD, 5.0, 10.0, 0.0, 0.0).chattering_band(T)[0] == 10.0 * T
+    for make in (
+        lambda: ExtendedStateObserver(ROD, 10.0, check_sampled=1),  # type: ignore[arg-type]
+        lambda: SecondOrderMomentumObserver(ROD, 2.0, 1.0, check_sampled="no"),  # type: ignore[arg-type]
+        lambda: KalmanDisturbanceObserver.create(ROD, 1.0, 1.0, check_sampled=None),  # type: ignore[arg-type]
+    ):
+        with pytest.raises(ConfigError, match="check_sampled must be True or False"):
+            make()

@@ -53,6 +53,17 @@ def test_first_order_momentum_delay_and_noise_closed_forms() -> None:
         assert p.noise[0] == pytest.approx(w * m * SIGMA_V * math.sqrt(2 / (2 - w * T)), rel=1e-9)
 
 
+def test_first_order_momentum_detection_delay_closed_form() -> None:
+    """The detection delay is the crossing of θ = h σ_τ̂ by the same sequence."""
+    setup = rod_setup()
+    m, w, h, step = 1.0 / 3.0, 40.0, 5.0, 0.5
+    p = predict(family("momentum").build(setup, w), w, setup, np.full(1, step), h)
+    theta = h * w * m * SIGMA_V * math.sqrt(2 / (2 - w * T))
+    response = step * (1.0 - (1.0 - w * T) ** np.arange(2000))
+    want = crossing_time(response[:, None], np.array([theta]), T)[0]
+    assert p.detection_delay == pytest.approx(want, rel=1e-9)
+
+
 def test_crossing_time_interpolates_between_instants() -> None:
     values = np.array([[0.0, 0.0], [0.5, -0.2], [1.0, -0.6]])
     np.testing.assert_allclose(crossing_time(values, np.array([0.75, -0.4]), 0.1), [0.15, 0.15])
