@@ -209,6 +209,40 @@ def test_cli_takes_the_loop_from_a_scenario(capsys) -> None:  # type: ignore[no-
     assert data["velocity_std"] == [2e-3] * 4 and data["control_period"] == 1e-3
 
 
+def test_cli_takes_the_noise_from_a_log(capsys) -> None:  # type: ignore[no-untyped-def]
+    """The bundled UR10 log (ext_observer): σ_q, σ_q̇ are its second differences over √6."""
+    from ndob.logs.info import load_any
+
+    mapping = Path(__file__).resolve().parents[1] / "src/ndob/data/ur10/link4.toml"
+    code = main(
+        [
+            "tune",
+            "--model",
+            "ur10",
+            "--period",
+            "0.01",
+            "--kp",
+            "25",
+            "--kv",
+            "10",
+            "--q0",
+            "0,-1.5708,0,-1.5708,0,0",
+            "--log",
+            str(mapping),
+            "--delay",
+            "0.5",
+            "--families",
+            "momentum",
+            "--json",
+        ]
+    )
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    log = load_any(str(mapping), None)
+    np.testing.assert_allclose(data["position_std"], second_difference_std(log.q))
+    np.testing.assert_allclose(data["velocity_std"], second_difference_std(log.dq))
+
+
 def test_the_noise_of_a_log_is_its_second_difference_over_root_six() -> None:
     rng = np.random.default_rng(3)
     t = np.arange(20000) * T

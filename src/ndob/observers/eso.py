@@ -199,13 +199,21 @@ class ExtendedStateObserver(Observer):
     - `"exact"`: the exact zero-order-hold discretisation of the observer ODE with q_k held
       as well, x_{k+1} = x* + e^{AT}(x_k − x*), x* = (q_k, 0, −b_k), with the closed form
       e^{AT} = e^{−ω_o T}(I + TN + T²N²/2), N = A + ω_o I; the estimate at t_k uses the
-      samples up to k − 1. Stable for every ω_o T, but the held q_k is a staircase of a
-      moving joint: at constant q̇ the estimate is biased by −M q̇ ω_o³ T²/12 (measured
-      −0.04163 N·m at q̇ = 1.5 rad/s, ω_o = 100 rad/s, derived −0.04167), and a known 10 N·m
-      torque step leaves up to 0.072 N·m in it (ω_o = 50 rad/s, the first 0.1 s).
+      samples up to k − 1. Its own recursion is stable for every ω_o T, but the held q_k is a
+      staircase of a moving joint: at constant q̇ the estimate is biased by
+      −M q̇ ω_o³ T²/12 (measured −0.04163 N·m at q̇ = 1.5 rad/s, ω_o = 100 rad/s, derived
+      −0.04167), and a known 10 N·m torque step leaves up to 0.072 N·m in it (ω_o = 50
+      rad/s, the first 0.1 s). In a computed-torque loop that bias is a velocity feedback
+      that cuts K_v to about K_v − ω_o³T²/12: the loop is unstable from about
+      ω_o = (12 K_v/T²)^{1/3} (621 rad/s for K_v = 20, T = 1 ms), which `check_loop` refuses.
     - `"euler"`: forward Euler of the observer ODE, x_{k+1} = x_k + T ẋ_k (the samples up to
       k − 1): no ramp bias, 0.069 N·m after the same torque step; its own recursion has the
-      triple eigenvalue 1 − ω_o T, stable only while ω_o T < 2, which `check_loop` enforces.
+      triple eigenvalue 1 − ω_o T, stable only while ω_o T < 2, and with the loop closed
+      only to about ω_o T = 1.05 (computed torque, K_p, K_v from (16, 6) to (400, 40) at
+      1 ms); `check_loop` refuses both.
+
+    `check_loop` checks the sampled closed loop with the law, linearised at q(0)
+    (`ndob.observers.sampled_loop`, docs/observers.md); `check_sampled=False` skips it.
 
     `derivative` is the continuous-time ODE (the continuous mode, where every form is it).
     """
@@ -288,7 +296,7 @@ class ExtendedStateObserver(Observer):
                     f"period {period:g} s: its error recursion has the triple eigenvalue "
                     f"1 − ω_o T = {1.0 - wt:.3g} (ω_o T = {wt:.3g} ≥ 2); lower {key} below "
                     f"2/T = {2.0 / period:.4g} rad/s, shorten the control period, or use "
-                    "discretization = 'current' or 'exact' (stable for every ω_o T) "
+                    "discretization = 'current' (stable for every ω_o T) "
                     "(simulate(..., unstable='run') or check_sampled=False runs it anyway)"
                 )
             return

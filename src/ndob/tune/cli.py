@@ -32,6 +32,13 @@ def numbers(text: str) -> float | list[float]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The subcommand's arguments."""
+    parser.description = (
+        "For each observer family, the bandwidth that meets a requirement on the estimation "
+        "delay (63 % of a step), the τ̂ noise or the collision-detection delay, predicted "
+        "from the sampled closed loop at rest with computed torque, with the predicted "
+        "delay, noise and stability margin, Theorem 1's check and a scenario that runs the "
+        "recommendations (docs/tuning.md)."
+    )
     robot = parser.add_mutually_exclusive_group(required=True)
     robot.add_argument("--model", help="a bundled robot (ndob models), e.g. scara or panda")
     robot.add_argument(
