@@ -21,7 +21,7 @@ estimated as f̂(t)/f = 1 − e^{−ω_o t}(1 + ω_o t + (ω_o t)²/2): error or
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -34,6 +34,7 @@ from ndob.engine.jit import kernel
 from ndob.errors import ConfigError, UnstableSampledLoop
 from ndob.kinds import BuildContext, Kind
 from ndob.models.base import require_model
+from ndob.observers import sampled_loop
 
 # f = (ω_o, β₁, β₂, β₃, form: 0.0 euler, 1.0 exact, 2.0 current);
 # state x = (q̂ (n), v̂ (n), f̂ (n)), and for "current" a pending-correction flag (1).
@@ -198,13 +199,21 @@ class ExtendedStateObserver(Observer):
     - `"exact"`: the exact zero-order-hold discretisation of the observer ODE with q_k held
       as well, x_{k+1} = x* + e^{AT}(x_k − x*), x* = (q_k, 0, −b_k), with the closed form
       e^{AT} = e^{−ω_o T}(I + TN + T²N²/2), N = A + ω_o I; the estimate at t_k uses the
-      samples up to k − 1. Stable for every ω_o T, but the held q_k is a staircase of a
-      moving joint: at constant q̇ the estimate is biased by −M q̇ ω_o³ T²/12 (measured
-      −0.04163 N·m at q̇ = 1.5 rad/s, ω_o = 100 rad/s, derived −0.04167), and a known 10 N·m
-      torque step leaves up to 0.072 N·m in it (ω_o = 50 rad/s, the first 0.1 s).
+      samples up to k − 1. Its own recursion is stable for every ω_o T, but the held q_k is a
+      staircase of a moving joint: at constant q̇ the estimate is biased by
+      −M q̇ ω_o³ T²/12 (measured −0.04163 N·m at q̇ = 1.5 rad/s, ω_o = 100 rad/s, derived
+      −0.04167), and a known 10 N·m torque step leaves up to 0.072 N·m in it (ω_o = 50
+      rad/s, the first 0.1 s). In a computed-torque loop that bias is a velocity feedback
+      that cuts K_v to about K_v − ω_o³T²/12: the loop is unstable from about
+      ω_o = (12 K_v/T²)^{1/3} (621 rad/s for K_v = 20, T = 1 ms), which `check_loop` refuses.
     - `"euler"`: forward Euler of the observer ODE, x_{k+1} = x_k + T ẋ_k (the samples up to
       k − 1): no ramp bias, 0.069 N·m after the same torque step; its own recursion has the
-      triple eigenvalue 1 − ω_o T, stable only while ω_o T < 2, which `check_loop` enforces.
+      triple eigenvalue 1 − ω_o T, stable only while ω_o T < 2, and with the loop closed
+      only to about ω_o T = 1.05 (computed torque, K_p, K_v from (16, 6) to (400, 40) at
+      1 ms); `check_loop` refuses both.
+
+    `check_loop` checks the sampled closed loop with the law, linearised at q(0)
+    (`ndob.observers.sampled_loop`, docs/observers.md); `check_sampled=False` skips it.
 
     `derivative` is the continuous-time ODE (the continuous mode, where every form is it).
     """
@@ -212,6 +221,7 @@ class ExtendedStateObserver(Observer):
     model: Model
     omega: float
     discretization: Discretization = "current"
+    check_sampled: bool = True
 
     error_order: ClassVar[int] = 3
     kernels = ObserverKernels(eso_initial, eso_estimate, eso_update, eso_derivative)
@@ -233,14 +243,24 @@ class ExtendedStateObserver(Observer):
                 "ExtendedStateObserver discretization must be 'exact', 'current' or 'euler', "
                 f"got {self.discretization!r}"
             )
+        if not isinstance(self.check_sampled, bool):
+            raise ConfigError(
+                f"ExtendedStateObserver check_sampled must be True or False, got "
+                f"{self.check_sampled!r}"
+            )
 
     @classmethod
     def from_bandwidth(
-        cls, model: Model, bandwidth: float, *, discretization: Discretization = "current"
+        cls,
+        model: Model,
+        bandwidth: float,
+        *,
+        discretization: Discretization = "current",
+        check_sampled: bool = True,
     ) -> ExtendedStateObserver:
         """ω_o = bandwidth: the three poles of the estimation error at −ω (Gao 2003)."""
         omega = require_positive(bandwidth, "ExtendedStateObserver bandwidth")
-        return cls(model, omega, discretization)
+        return cls(model, omega, discretization, check_sampled)
 
     @property
     def n_joints(self) -> int:
@@ -248,19 +268,36 @@ class ExtendedStateObserver(Observer):
 
     def check_loop(self, law: Any, settings: Any, q0: Any) -> None:
         """Refuse a control period at which the update is unstable (Euler: ω_o T ≥ 2, an
-        `UnstableSampledLoop`) or not finite (a `ConfigError`)."""
-        period = settings.control_period
+        `UnstableSampledLoop`) or not finite (a `ConfigError`), then a loop whose sampled
+        closed loop with `law`, linearised at q0, has spectral radius ≥ 1
+        (`ndob.observers.sampled_loop`; docs/observers.md). `check_sampled=False` skips the
+        stability checks."""
+        self._check_own_update(settings.control_period)
+        if not self.check_sampled:
+            return
+        sampled_loop.refuse_if_unstable(
+            self,
+            law,
+            sampled_loop.rest_point(self.model, q0, settings.control_period),
+            f"ExtendedStateObserver ({self.discretization})",
+            "omega",
+            self.omega,
+            lambda w: replace(self, omega=w),
+            lambda w: f"β = ({3 * w:.4g}, {3 * w * w:.4g}, {w**3:.4g})",
+        )
+
+    def _check_own_update(self, period: float) -> None:
         wt = self.omega * period
         key = "omega (scenario key omega, or bandwidth)"
         if self.discretization == "euler":
-            if wt >= 2.0:
+            if wt >= 2.0 and self.check_sampled:
                 raise UnstableSampledLoop(
                     f"the ExtendedStateObserver's forward-Euler update is unstable at control "
                     f"period {period:g} s: its error recursion has the triple eigenvalue "
                     f"1 − ω_o T = {1.0 - wt:.3g} (ω_o T = {wt:.3g} ≥ 2); lower {key} below "
                     f"2/T = {2.0 / period:.4g} rad/s, shorten the control period, or use "
-                    "discretization = 'current' or 'exact' (stable for every ω_o T) "
-                    "(simulate(..., unstable='run') runs it anyway)"
+                    "discretization = 'current' (stable for every ω_o T) "
+                    "(simulate(..., unstable='run') or check_sampled=False runs it anyway)"
                 )
             return
         if self.discretization == "exact":
