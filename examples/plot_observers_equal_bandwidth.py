@@ -97,7 +97,13 @@ print(len(design.methods), "methods,", len(design.samples()), "samples")
 
 with tempfile.TemporaryDirectory() as out:
     table = run_compare(scenario, out, workers=1, quiet=True)
-print(len(table), "runs;", int(table["diverged"].sum()), "diverged; paths:", sorted(set(table["path"])))
+print(
+    len(table),
+    "runs;",
+    int(table["diverged"].sum()),
+    "diverged; paths:",
+    sorted(set(table["path"])),
+)
 
 summary = summarize(table, design)
 curves = tradeoff(table, design)
@@ -159,9 +165,7 @@ for observer in observers:
     if observer == "none":
         continue
     curve = curves[curves["observer"] == observer].sort_values("bandwidth")
-    ax.loglog(
-        curve["estimation_delay"], curve["noise_amplification"], marker="o", label=observer
-    )
+    ax.loglog(curve["estimation_delay"], curve["noise_amplification"], marker="o", label=observer)
     last = curve.iloc[-1]
     ax.annotate(
         f"{last['bandwidth']:g}",

@@ -102,7 +102,9 @@ print("warned:", [w.category.__name__ for w in caught])
 kv_values = np.linspace(2.0, 20.0, 181)
 inertia = 0.06
 abscissa = {
-    printed: [one_joint_spectral_abscissa(inertia, 16.0, kv, 10.0, 10.0, printed) for kv in kv_values]
+    printed: [
+        one_joint_spectral_abscissa(inertia, 16.0, kv, 10.0, 10.0, printed) for kv in kv_values
+    ]
     for printed in (False, True)
 }
 print(
@@ -128,8 +130,12 @@ left.grid(alpha=0.3)
 printed, corrected = results["dob_printed_sign"], results["dob"]
 j = 3  # joint 4, the lightest: where the printed sign shows first
 after = corrected.t >= 5.0  # q(0) = q_d(0): the first error comes with the first switch
-right.semilogy(corrected.t[after], np.abs(corrected.position_error[after, j]), label="corrected sign")
-right.semilogy(printed.t[after], np.abs(printed.position_error[after, j]), ls="--", label="printed sign")
+right.semilogy(
+    corrected.t[after], np.abs(corrected.position_error[after, j]), label="corrected sign"
+)
+right.semilogy(
+    printed.t[after], np.abs(printed.position_error[after, j]), ls="--", label="printed sign"
+)
 right.set_xlabel("time [s]")
 right.set_ylabel(f"|Δq| of {corrected.joint_names[j]} [rad]")
 right.set_title("Paper SCARA, joint 4: tracking error")

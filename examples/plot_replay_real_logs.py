@@ -122,7 +122,9 @@ axes[0].legend(fontsize=8, loc="upper right")
 axes[3].plot(moving.t - t0, moving.dq[:, :3], lw=0.9)
 axes[3].legend(["q̇1", "q̇2", "q̇3"], fontsize=8, loc="upper right")
 axes[3].set_ylabel("measured q̇ [rad/s]")
-axes[3].set_xlabel("time from the log's start [s] (vertical lines: detections; dotted: ±thresholds)")
+axes[3].set_xlabel(
+    "time from the log's start [s] (vertical lines: detections; dotted: ±thresholds)"
+)
 axes[3].grid(alpha=0.3)
 fig.suptitle("Real UR10, link4 log: τ̂ of joints 1-3 with thresholds from the log at rest")
 fig.tight_layout()
