@@ -10,8 +10,8 @@ sends the sweep to it, by its address: the same call reaches a real cluster with
 scheduler's address instead (``tcp://host:8786``). Then it draws the distribution of the
 tracking metrics.
 
-Runs in about 30 s once its loops are compiled (of which about 7 s start the cluster);
-the first run compiles them, about 90 s.
+Runs in about 30 s once its loops are compiled; the first run compiles them, about 90 s.
+Starting the cluster takes about 7 s of either.
 """
 
 # %%
