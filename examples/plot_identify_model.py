@@ -14,7 +14,7 @@ The log is GPL-3.0 and not shipped with ndob: it is read from ``ndob.logs.data_d
 (``$NDOB_DATA_DIR``, else ``../shared/data`` beside the repository); without it, this
 example says so and stops after the first cell.
 
-Runs in about 15 s once its loops are compiled; the first run compiles them, about 60 s.
+Runs in about 9 s once its loops are compiled; the first run compiles them, about 25 s.
 """
 
 # %%

@@ -10,7 +10,7 @@ sends the sweep to it, by its address: the same call reaches a real cluster with
 scheduler's address instead (``tcp://host:8786``). Then it draws the distribution of the
 tracking metrics.
 
-Runs in about 30 s once its loops are compiled; the first run compiles them, about 90 s.
+Runs in about 25 s once its loops are compiled; the first run compiles them, about 190 s.
 Starting the cluster takes about 7 s of either.
 """
 
@@ -21,6 +21,7 @@ Starting the cluster takes about 7 s of either.
 # ``SeedSequence(seed).spawn(N)[i]``, so any sample can be rerun alone with the same
 # numbers (``ndob.sweep.rerun_sample``). 80 samples here (the file says 200).
 
+import logging
 import tempfile
 
 import matplotlib.pyplot as plt
@@ -51,7 +52,11 @@ if __name__ == "__main__":
     print("cases:", design.cases, f"{design.n_samples} samples")
 
     cluster = LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,  # no INFO lines from the scheduler and workers
     )
     print("scheduler at", cluster.scheduler_address)
     with tempfile.TemporaryDirectory() as out:

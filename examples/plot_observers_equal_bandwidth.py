@@ -10,8 +10,10 @@ step, a 1 Hz sinusoidal torque and no disturbance, with and without sensor noise
 paired seeds; then each observer's trade-off between estimation delay and noise
 amplification over a range of bandwidths.
 
-Runs in about 20 s once its loops are compiled; the first run compiles them, about 200 s.
+Runs in about 13 s once its loops are compiled; the first run compiles them, about 150 s.
 """
+
+# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # The design

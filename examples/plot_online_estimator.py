@@ -11,7 +11,7 @@ push. The robot is simulated here
 by a few lines of RK4 on ndob's rigid-body plant; on a real arm, those lines are the
 robot's sensors and drives.
 
-Runs in about 4 s once its loops are compiled; the first run compiles them, about 30 s.
+Runs in about 7 s once its loops are compiled; the first run compiles them, about 30 s.
 """
 
 # %%

@@ -9,7 +9,7 @@ with their disturbance observer. This example runs the bundled scenario of that 
 Theorem 1, and shows what the sign erratum of eqs. (10)–(11) changes: with the coupling
 term's sign as printed, the loop is unstable.
 
-Runs in about 3 s once its loops are compiled; the first run compiles them, about 150 s.
+Runs in about 6 s once its loops are compiled; the first run compiles them, about 40 s.
 """
 
 # %%
@@ -59,7 +59,7 @@ for j, joint in enumerate(results["dob"].joint_names):
     ratio = ctc.steady_state_error[j] / dob.steady_state_error[j]
     print(
         f"{joint}: without {ctc.steady_state_error[j]:.2e}, with {dob.steady_state_error[j]:.2e}"
-        f"  ({ratio:.0f}x smaller)"
+        f"  (without / with: {ratio:.3g})"
     )
 
 # %%

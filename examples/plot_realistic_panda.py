@@ -10,8 +10,10 @@ LuGre friction with bristle dynamics on every joint; and a 40 N, 20 ms push at t
 1.5 s. This example runs the bundled ``panda_realistic`` scenario with no observer, the
 paper's observer and the momentum observer, and detects the collision on each τ̂.
 
-Runs in about 4 s once its loops are compiled; the first run compiles them, about 200 s.
+Runs in about 6 s once its loops are compiled; the first run compiles them, about 90 s.
 """
+
+# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # The scenario
@@ -80,7 +82,7 @@ fig.tight_layout()
 # %%
 # Detecting the collision
 # -----------------------
-# A static threshold per joint on |τ̂_j| (2 N·m on joints 1–4, 1 N·m on the wrist: above
+# A static threshold per joint on ``|τ̂_j|`` (2 N·m on joints 1–4, 1 N·m on the wrist: above
 # what friction and noise leave in τ̂), with a 0.1 s hold-off, as in the scenario's
 # ``[compare]`` section. The same ``Detector`` runs online with ``ndob.online.Monitor``.
 

@@ -13,7 +13,7 @@ kernels ``ndob.simulate`` runs, each sample with its own Δt):
   (S. Mikhel's ext_observer, MIT; copies ship with ndob), where thresholds calibrated on a
   log at rest detect the contacts.
 
-Runs in about 4 s once its loops are compiled; the first run compiles them, about 100 s.
+Runs in about 5 s once its loops are compiled; the first run compiles them, about 40 s.
 """
 
 # %%
@@ -89,7 +89,7 @@ print(f"link4: {link4.n_samples} samples, {link4.time[-1] - link4.time[0]:.1f} s
 print(f"ur-static: {rest.n_samples} samples, {rest.time[-1] - rest.time[0]:.1f} s")
 
 # %%
-# Thresholds from the log at rest: the 0.999-quantile of |τ̂_j| × 1.1 on joints 1–3 (a
+# Thresholds from the log at rest: the 0.999-quantile of ``|τ̂_j|`` × 1.1 on joints 1–3 (a
 # force on link 4 loads them; the wrist's τ̂ is its own friction), then detection on the
 # moving log with a 0.5 s hold-off.
 

@@ -9,7 +9,7 @@ ndob, nothing is downloaded), checks the model, checks the controller's gains ag
 Theorem 1, and tracks a reference with the paper's observer on a plant that is heavier
 than the model and has friction.
 
-Runs in about 3 s once its loops are compiled; the first run compiles them, about 200 s.
+Runs in about 7 s once its loops are compiled; the first run compiles them, about 60 s.
 """
 
 # %%
