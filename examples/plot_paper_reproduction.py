@@ -65,8 +65,11 @@ for j, joint in enumerate(results["dob"].joint_names):
 # %%
 # Fig. 3: the disturbance and its estimate
 # ----------------------------------------
-# The observer's estimate τ̂_d follows the true lumped disturbance τ_d (friction plus the
-# payload's weight through Jᵀ), including the payload switch at 7 s.
+# The observer's estimate τ̂_d against the true lumped disturbance τ_d (friction plus the
+# payload's weight through Jᵀ). Its bandwidth on joint j is about α/M_jj: with α = 10 it
+# follows the payload on joint 3 (M_33 = 6 kg) and the switch at 7 s, but lags friction's
+# steps by seconds on joint 1 (M_11 ≈ 12 kg·m²), and on the light joint 4
+# (0.06 kg·m²) it follows the friction and filters out the stick–slip chatter.
 
 fig = disturbance_figure(
     results["dob"], title="Paper SCARA: true disturbance and the observer's estimate (Fig. 3)"
