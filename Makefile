@@ -2,14 +2,21 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+DOCS_STAMP := $(VENV)/.installed-docs
+SPHINX = MPLBACKEND=Agg $(BIN)/python -m sphinx -b html -W --keep-going -d docs/_build/doctrees docs docs/_build/html
 
-.PHONY: demo test lint typecheck bench clean
+.PHONY: demo test lint typecheck bench docs docs-fast clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
+
+# the docs extra (Sphinx, furo, MyST, sphinx-gallery), installed once per change of pyproject
+$(DOCS_STAMP): pyproject.toml $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	touch $(DOCS_STAMP)
 
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/ndob reproduce --out out/paper
@@ -33,5 +40,13 @@ BENCH ?=
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py $(BENCH)
 
+# make docs: the site into docs/_build/html, offline, warnings as errors, the gallery executed
+# (only the scripts changed since the last build run again); make docs-fast: not executed
+docs: $(DOCS_STAMP)
+	$(SPHINX)
+
+docs-fast: $(DOCS_STAMP)
+	$(SPHINX) -D plot_gallery=0
+
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out docs/_build docs/gallery docs/reference/api
