@@ -243,6 +243,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `ndob` argument parser: one subcommand per tool, each with its `--help`."""
     parser = _Parser(
         prog="ndob",
         description="Disturbance-observer-based trajectory tracking for robot manipulators "
@@ -365,6 +366,8 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the `ndob` command with `argv` (default: `sys.argv[1:]`); returns the exit status:
+    0, or 2 with a one-line `ndob: error: ...` on stderr for bad input or an inaccessible file."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

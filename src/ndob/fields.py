@@ -195,50 +195,64 @@ def fill(where: str, given: Any, spec: dict[str, Field]) -> dict[str, Any]:
 
 
 def real(default: Any = REQUIRED, low: float | None = None, strict: bool = False) -> Field:
+    """A `real` key: one finite number, at least `low` (greater than `low` when `strict`)."""
     return Field(default, "real", low=low, strict=strict)
 
 
 def positive(default: Any = REQUIRED) -> Field:
+    """A `real` key that must be > 0."""
     return Field(default, "real", low=0.0, strict=True)
 
 
 def nonnegative(default: Any = REQUIRED) -> Field:
+    """A `real` key that must be ≥ 0."""
     return Field(default, "real", low=0.0)
 
 
 def vector(
     default: Any = REQUIRED, low: float | None = None, strict: bool = False, empty_ok: bool = False
 ) -> Field:
+    """A `vector` key: a number (broadcast over the joints) or a flat list of numbers,
+    optionally bounded below like `real`; `empty_ok` lets `[]` mean "not set"."""
     return Field(default, "vector", low=low, strict=strict, empty_ok=empty_ok)
 
 
 def gains(default: Any = REQUIRED, empty_ok: bool = False) -> Field:
+    """A `gains` key: a number (× I), a flat list (a diagonal) or a square list of lists;
+    `empty_ok` lets `[]` mean "not set"."""
     return Field(default, "gains", empty_ok=empty_ok)
 
 
 def integer(default: Any = REQUIRED, low: float | None = None, high: float | None = None) -> Field:
+    """An `integer` key: a whole number (never a float), optionally within [`low`, `high`]."""
     return Field(default, "integer", low=low, high=high)
 
 
 def text(default: Any = REQUIRED) -> Field:
+    """A `text` key: a string without NUL bytes."""
     return Field(default, "text")
 
 
 def choice(default: str, *options: str) -> Field:
+    """A `choice` key: one of `default` and `options`, the default listed first."""
     return Field(default, "choice", choices=(default, *[o for o in options if o != default]))
 
 
 def reals(default: Any = REQUIRED) -> Field:
+    """A `reals` key: a list of numbers, possibly empty (a single number is read as `[number]`)."""
     return Field(default, "reals")
 
 
 def vectors(default: Any = REQUIRED) -> Field:
+    """A `vectors` key: a list of flat lists of numbers (a list of wrenches, for example)."""
     return Field(default, "vectors")
 
 
 def names(default: Any = REQUIRED) -> Field:
+    """A `names` key: a list of strings."""
     return Field(default, "names")
 
 
 def table(default: Any = REQUIRED) -> Field:
+    """A `table` key: a TOML table, checked by whoever reads it."""
     return Field(default, "table")

@@ -9,6 +9,8 @@ from pathlib import Path
 
 
 def run_from_cli(args: argparse.Namespace) -> int:
+    """`ndob compare`: run the scenario's `[compare]` design into `--out`, write the report
+    and figures, and print the overview; returns the exit status (0)."""
     from ndob.compare.design import parse_design
     from ndob.compare.report import observer_timing, write_report
     from ndob.compare.run import run_compare

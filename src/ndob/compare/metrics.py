@@ -109,4 +109,5 @@ def detection(
 
 
 def failed_metrics() -> dict[str, float]:
+    """Every comparison metric as NaN: the row of a run that diverged or raised."""
     return dict.fromkeys(METRICS, math.nan)

@@ -277,6 +277,9 @@ def observer_timing(scenario: Scenario, design: CompareDesign, repeat: int = 5) 
 def write_figures(
     out: Path, summary: pd.DataFrame, trade: pd.DataFrame, design: CompareDesign
 ) -> list[Path]:
+    """The comparison's figures under `out/figures`: one bar chart per metric (mean and 95 %
+    confidence interval over seeds, at the loudest noise level) and, when the design traces
+    bandwidths, the delay-against-noise trade-off curve; returns the paths written."""
     import matplotlib
 
     matplotlib.use("Agg")

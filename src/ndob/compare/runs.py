@@ -23,6 +23,9 @@ if TYPE_CHECKING:
 
 
 def table_schema() -> pa.Schema:
+    """The Arrow schema of a comparison's results table: one row per run, its design
+    coordinates (case, disturbance, noise, seed, bandwidth, observer, law), every metric,
+    `diverged`, `error` and the path the run took."""
     fields = [pa.field("sample", pa.int64()), pa.field("case", pa.string())]
     fields += [
         pa.field("disturbance", pa.string()),

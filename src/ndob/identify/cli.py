@@ -12,6 +12,8 @@ from ndob.io.files import check_out_argument
 
 
 def run_from_cli(args: argparse.Namespace) -> int:
+    """`ndob identify`: identify the model the file describes, write it to `--out` and print
+    each friction form's RMS torque residual per joint; returns the exit status (0)."""
     check_out_argument(args.out)  # before the work: an empty --out would mean "."
     spec = load_identify_file(args.log)
     run = run_identification(

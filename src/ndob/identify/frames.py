@@ -22,6 +22,8 @@ from ndob.identify.tables import FrictionFile, FrictionTable
 
 
 def parameters_frame(ident: Identification) -> pd.DataFrame:
+    """One row per parameter of the layout: unit, prior, completed least squares, identified
+    value and the scale the fit used."""
     layout = ident.layout
     return pd.DataFrame(
         {
@@ -36,6 +38,9 @@ def parameters_frame(ident: Identification) -> pd.DataFrame:
 
 
 def base_frame(ident: Identification) -> pd.DataFrame:
+    """One row per base parameter: its leading parameter and expression, whether the log
+    excites it, the least-squares estimate with its standard error (also inflated by the
+    residual's correlation time), the identified and the prior value."""
     base = ident.base
     estimate = np.full(base.rank, np.nan)
     error = np.full(base.rank, np.nan)
@@ -57,6 +62,9 @@ def base_frame(ident: Identification) -> pd.DataFrame:
 
 
 def residual_frame(run: IdentifyRun) -> pd.DataFrame:
+    """The RMS torque residual per joint (N·m), long form: fit (main or reverse), part (fit
+    or held-out), window, model (each friction form, the prior model, the measured torque
+    itself), joint."""
     rows = []
     names = run.log.joint_names
     fits = [("main", run.main)] + ([("reverse", run.reverse)] if run.reverse else [])
@@ -76,6 +84,8 @@ def residual_frame(run: IdentifyRun) -> pd.DataFrame:
 
 
 def torques_frame(run: IdentifyRun) -> pd.DataFrame:
+    """Time series of the fit: t, the part each sample belongs to (fit or held-out), the
+    measured torque and each friction form's predicted torque per joint."""
     ident = run.identification
     sig = run.signals
     frame: dict[str, object] = {"t": sig.time}

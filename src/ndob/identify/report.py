@@ -182,6 +182,8 @@ def _parameters(run: IdentifyRun) -> list[str]:
 
 
 def report_text(run: IdentifyRun) -> str:
+    """The identification's `report.md`: options, residual tables (main fit and, if asked,
+    reversed), the filter sweep, the checks, the parameters and where the time went."""
     lines = ["# Identification", "", *_options(run), "", "## Residuals", ""]
     lines += _residual_table(run, run.main, "Main fit")
     if run.reverse is not None:

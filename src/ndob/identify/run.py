@@ -83,6 +83,7 @@ class Window:
 
 
 def rms(x: FloatArray) -> FloatArray:
+    """Root mean square over the first axis: per joint for an (N, n) array."""
     return np.sqrt(np.mean(np.asarray(x) ** 2, axis=0))
 
 

@@ -63,6 +63,8 @@ def _clean(value: Any) -> Any:
 
 
 def case_metrics(result: SimulationResult, with_observer: bool) -> dict[str, Any]:
+    """The metrics of one case's run as `metrics.json` records them, with whether it
+    diverged, its error, the path it took and why, and its observer."""
     m = compute_metrics(result).to_dict(with_observer=with_observer)
     out: dict[str, Any] = dict(m)
     out["diverged"] = bool(result.diverged)

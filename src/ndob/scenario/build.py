@@ -267,6 +267,9 @@ def build_plant(
     base: str,
     source: str = "<scenario>",
 ) -> Plant:
+    """The plant of a scenario's `[plant]`: a `RigidBodyPlant` of `model` at the simulation's
+    plant step and integrator, or, for `backend = "mujoco"`, a `MujocoPlant` of the MJCF or
+    URDF file (resolved against `base`); errors name `source` and the section."""
     where = f"{source} [plant]"
     if robot.backend == "mujoco":
         from ndob.simulation.mujoco_plant import MujocoPlant

@@ -71,6 +71,7 @@ def whole(value: Any, name: str, low: int = 0, high: int | None = None) -> int:
 
 
 def probability(value: Any, name: str) -> float:
+    """`value` as a float in [0, 1], or a `ConfigError` naming `name`."""
     p = real(value, name)
     if not 0.0 <= p <= 1.0:
         raise ConfigError(f"{name} must be a probability in [0, 1], got {value!r}")
@@ -87,6 +88,7 @@ def loss_threshold(p: float) -> float:
 
 
 def seed_of(value: Any, name: str = "seed") -> int:
+    """`value` as a seed: a whole number in [0, 2⁶³ − 1], or a `ConfigError` naming `name`."""
     return whole(value, name, 0, 2**63 - 1)
 
 

@@ -7,6 +7,8 @@ import argparse
 
 
 def run_from_cli(args: argparse.Namespace) -> int:
+    """`ndob excite`: design the excitation the file describes and write it to `--out`;
+    returns the exit status (0)."""
     from ndob.errors import ConfigError
     from ndob.identify.excite import design_excitation
     from ndob.identify.excite.config import load_excite_file
