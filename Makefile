@@ -3,6 +3,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.installed-docs
+# docs/'s Python files by name: ruff would also reformat the chapters' code blocks
+LINTED := src tests benchmarks studies docs/conf.py docs/public_api.py docs/_ext
 SPHINX = MPLBACKEND=Agg $(BIN)/python -m sphinx -b html -W --keep-going -d docs/_build/doctrees docs docs/_build/html
 
 .PHONY: demo test lint typecheck bench docs docs-fast clean
@@ -22,15 +24,15 @@ demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/ndob reproduce --out out/paper
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks studies
-	$(BIN)/ruff format --check src tests benchmarks studies
+	$(BIN)/ruff check $(LINTED)
+	$(BIN)/ruff format --check $(LINTED)
 	$(BIN)/mypy
 	# one worker per core, each test file in one worker (its loops compile once there)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto --dist loadfile
 
 lint: $(STAMP)
-	$(BIN)/ruff check --fix src tests benchmarks studies
-	$(BIN)/ruff format src tests benchmarks studies
+	$(BIN)/ruff check --fix $(LINTED)
+	$(BIN)/ruff format $(LINTED)
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

@@ -64,4 +64,3 @@ sphinx_gallery_conf = {
     "show_memory": False,
     "run_stale_examples": False,
 }
-

@@ -31,7 +31,7 @@ class MystDocstring(SphinxDirective):
 
     def run(self) -> list[nodes.Node]:
         document = self.state.document
-        source, line = self.get_source_info()
+        source, _ = self.get_source_info()
         inner = new_document(source, document.settings)
         inner.reporter = document.reporter
         MystParser().parse("\n".join(self.content), inner)
