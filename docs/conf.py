@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 DOCS = Path(__file__).resolve().parent
-sys.path.insert(0, str(DOCS / "_ext"))  # myst_docstrings
+sys.path.insert(0, str(DOCS / "_ext"))  # myst_docstrings, modules_first
 sys.path.insert(0, str(DOCS.parent / "src"))  # the checkout's ndob, whatever is installed
 
 import ndob  # noqa: E402
@@ -24,6 +24,7 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
     "myst_docstrings",
+    "modules_first",
     "sphinx_gallery.gen_gallery",
 ]
 
