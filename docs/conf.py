@@ -63,5 +63,8 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "within_subsection_order": "FileNameSortKey",
     "show_memory": False,
+    # each example states its own running time at its foot; the summary pages would load
+    # a table script from a CDN and would be globbed into the chapters
+    "write_computation_times": False,
     "run_stale_examples": False,
 }
