@@ -266,8 +266,10 @@ def observer_timing(scenario: Scenario, design: CompareDesign, repeat: int = 5) 
 def write_figures(
     out: Path, summary: pd.DataFrame, trade: pd.DataFrame, design: CompareDesign
 ) -> list[Path]:
-    """`figures/metric_<name>.png` per headline metric and `figures/tradeoff.png` (drawn by
-    `ndob.compare.figures`, as `ComparisonResult.plot` is)."""
+    """The comparison's figures under `out/figures`: `metric_<name>.png` per headline metric
+    (mean and 95 % confidence interval over seeds, at the loudest noise level) and, when the
+    design traces bandwidths, `tradeoff.png`, the delay-against-noise curve (drawn by
+    `ndob.compare.figures`, as `ComparisonResult.plot` is); returns the paths written."""
     from ndob.compare.figures import metric_figure, tradeoff_figure
     from ndob.io.figures import save_figure
 
