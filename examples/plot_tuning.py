@@ -10,8 +10,8 @@ bandwidth the τ̂ noise and the stability margin, from the sampled closed loop
 recommendations, then simulates each recommendation and compares the measured delay and
 τ̂ noise with the prediction.
 
-Runs in about 15 s once its loops are compiled; the first run compiles five loops, about
-100 s.
+Runs in about 15 s once its loops are compiled; the first run compiles them, about 100 s.
+It compiles five loops, one per family simulated.
 """
 
 # sphinx_gallery_thumbnail_number = 2

@@ -117,11 +117,29 @@ def _workdir(tmp: Path) -> Path:
     return tmp
 
 
+def _shell_lines(code: str) -> list[tuple[int, str]]:
+    """(offset of its first line, text) of each command of a shell block, a line ending in
+    a backslash joined with the next as the shell joins them."""
+    lines: list[tuple[int, str]] = []
+    pending: tuple[int, str] | None = None
+    for offset, raw in enumerate(code.splitlines()):
+        start, text = pending if pending is not None else (offset, "")
+        text += raw
+        if text.endswith("\\"):
+            pending = (start, text[:-1])
+        else:
+            lines.append((start, text))
+            pending = None
+    if pending is not None:
+        lines.append(pending)
+    return lines
+
+
 def _run_shell(block: Block, cwd: Path) -> list[str]:
     """Each line of a shell block that invokes `ndob`, run as `python -m ndob`; other
     lines (make targets, comments) are not run. Returns the commands run."""
     ran = []
-    for offset, raw in enumerate(block.code.splitlines()):
+    for offset, raw in _shell_lines(block.code):
         command = raw.split(" #", 1)[0].strip()
         if not command.startswith("ndob "):
             continue

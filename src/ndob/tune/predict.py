@@ -118,8 +118,26 @@ def _point(setup: Setup) -> RestPoint:
     return hit[1]
 
 
+class PerJoint:
+    """What a prediction and a measurement share: per-joint delays (s) and τ̂ noise σ, and
+    their worst joint."""
+
+    delays: FloatArray
+    noise: FloatArray
+
+    @property
+    def delay(self) -> float:
+        """The slowest joint's estimation delay (s)."""
+        return float(np.max(self.delays))
+
+    @property
+    def worst_noise(self) -> float:
+        """The noisiest joint's τ̂ noise σ."""
+        return float(np.max(self.noise))
+
+
 @dataclass(frozen=True)
-class Prediction:
+class Prediction(PerJoint):
     """One observer's predicted behaviour in the loop (module docs); per-joint arrays."""
 
     bandwidth: float
@@ -135,15 +153,6 @@ class Prediction:
     @property
     def margin(self) -> float:
         return 1.0 - self.radius
-
-    @property
-    def delay(self) -> float:
-        """The slowest joint's estimation delay (s)."""
-        return float(np.max(self.delays))
-
-    @property
-    def worst_noise(self) -> float:
-        return float(np.max(self.noise))
 
 
 def step_response(loop: LoopMatrices, step: FloatArray, levels: FloatArray) -> FloatArray:

@@ -25,23 +25,15 @@ from ndob.disturbances import StepTorque
 from ndob.references import Step
 from ndob.simulation import RigidBodyPlant, SimulationSettings, simulate
 from ndob.simulation.settings import SensorNoise
-from ndob.tune.predict import FRACTION, Setup, crossing_time
+from ndob.tune.predict import FRACTION, PerJoint, Setup, crossing_time
 
 
 @dataclass(frozen=True)
-class Measurement:
+class Measurement(PerJoint):
     """The measured delays (s, per joint) and τ̂ noise (per joint)."""
 
     delays: FloatArray
     noise: FloatArray
-
-    @property
-    def delay(self) -> float:
-        return float(np.max(self.delays))
-
-    @property
-    def worst_noise(self) -> float:
-        return float(np.max(self.noise))
 
 
 def _run(
