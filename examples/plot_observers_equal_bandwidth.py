@@ -13,8 +13,6 @@ amplification over a range of bandwidths.
 Runs in about 13 s once its loops are compiled; the first run compiles them, about 150 s.
 """
 
-# sphinx_gallery_thumbnail_number = 2
-
 # %%
 # The design
 # ----------
@@ -23,6 +21,7 @@ Runs in about 13 s once its loops are compiled; the first run compiles them, abo
 # small: 4 s runs, two seeds. ``ndob compare FILE.toml`` runs the same file from the
 # command line.
 
+# sphinx_gallery_thumbnail_number = 2
 import tempfile
 import tomllib
 

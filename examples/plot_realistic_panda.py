@@ -13,14 +13,13 @@ paper's observer and the momentum observer, and detects the collision on each τ
 Runs in about 6 s once its loops are compiled; the first run compiles them, about 90 s.
 """
 
-# sphinx_gallery_thumbnail_number = 2
-
 # %%
 # The scenario
 # ------------
 # ``build_case`` turns one case of the file into its plant, controller, reference and
 # settings; the sensing and actuation stages are in the settings.
 
+# sphinx_gallery_thumbnail_number = 2
 from dataclasses import replace
 
 import matplotlib.pyplot as plt

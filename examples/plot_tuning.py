@@ -14,8 +14,6 @@ Runs in about 15 s once its loops are compiled; the first run compiles them, abo
 It compiles five loops, one per family simulated.
 """
 
-# sphinx_gallery_thumbnail_number = 2
-
 # %%
 # The tuning
 # ----------
@@ -24,6 +22,7 @@ It compiles five loops, one per family simulated.
 # 50 ms for a small (0.1 N·m) step on every joint. ``ndob tune --model scara ...`` prints
 # the same table.
 
+# sphinx_gallery_thumbnail_number = 2
 import tomllib
 
 import matplotlib.pyplot as plt
