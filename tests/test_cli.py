@@ -150,3 +150,16 @@ def test_kinds_into_a_closed_pipe_is_not_an_error():
         check=False,
     )
     assert proc.stdout.strip() and "error" not in proc.stderr
+
+
+def test_building_the_parser_loads_no_command_library():
+    """`ndob --help`, and every command before it runs, builds the whole parser: that must
+    import no numerics (the tune command's arguments once pulled in ndob.tune, matplotlib
+    and numba, about 0.9 s, for every command)."""
+    code = (
+        "import sys, ndob.cli; ndob.cli.build_parser(); "
+        "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('ndob', 'numpy', 'matplotlib', 'numba', 'pinocchio', 'scipy'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert set(out.stdout.split()) == {"ndob", "ndob.cli", "ndob.errors"}, out.stdout

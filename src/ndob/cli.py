@@ -369,16 +369,64 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _tune_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """`ndob tune`; its arguments live in `ndob.tune.cli` (argparse only, no numerics)."""
-    from ndob.tune.cli import add_arguments
-
-    tune = sub.add_parser(
+    """`ndob tune`: its arguments (the run is `ndob.tune.cli`, imported when it runs)."""
+    parser = sub.add_parser(
         "tune",
         help="recommend each observer family's bandwidth for a delay, noise or detection "
         "requirement, with the predicted delay, τ̂ noise and stability margin",
     )
-    add_arguments(tune)
-    tune.set_defaults(func=_cmd_tune)
+    parser.description = (
+        "For each observer family, the bandwidth that meets a requirement on the estimation "
+        "delay (63 % of a step), the τ̂ noise or the collision-detection delay, predicted "
+        "from the sampled closed loop at rest with computed torque, with the predicted "
+        "delay, noise and stability margin, Theorem 1's check and a scenario that runs the "
+        "recommendations (docs/tuning.md)."
+    )
+    robot = parser.add_mutually_exclusive_group(required=True)
+    robot.add_argument("--model", help="a bundled robot (ndob models), e.g. scara or panda")
+    robot.add_argument(
+        "--scenario",
+        help="a scenario file: its controller model, law gains, control period, [noise] and "
+        "q0 = the reference at t = 0",
+    )
+    parser.add_argument("--case", default=None, help="with --scenario: the case (default: first)")
+    parser.add_argument("--period", type=float, help="control period T, s (with --model)")
+    parser.add_argument("--kp", type=_vector, help="computed torque K_p: a number or a diagonal")
+    parser.add_argument("--kv", type=_vector, help="computed torque K_v: a number or a diagonal")
+    parser.add_argument(
+        "--q0", type=_vector, default=0.0, help="rest configuration, rad or m (default: 0)"
+    )
+    parser.add_argument("--position-std", type=_vector, help="σ of measured q, rad or m")
+    parser.add_argument("--velocity-std", type=_vector, help="σ of measured q̇, rad/s or m/s")
+    parser.add_argument(
+        "--log", help="a contact-free log (mapping TOML or ROS 2 bag) to estimate σ_q, σ_q̇ from"
+    )
+    need = parser.add_mutually_exclusive_group(required=True)
+    need.add_argument("--delay", type=float, help="estimation delay (63 %% of a step) ≤ this, s")
+    need.add_argument("--noise", type=float, help="τ̂ noise σ ≤ this on every joint, N·m")
+    need.add_argument("--detection", type=float, help="collision detection delay ≤ this, s")
+    parser.add_argument(
+        "--step",
+        type=_vector,
+        default=1.0,
+        help="the step disturbance (N·m, per joint) of the delay, and the collision of "
+        "--detection (default: 1 on every joint)",
+    )
+    parser.add_argument(
+        "--threshold-sigmas",
+        type=float,
+        default=5.0,
+        help="--detection threshold per joint, in τ̂ noise deviations (default: 5)",
+    )
+    parser.add_argument(
+        "--families", default=None, help="comma-separated kinds to tune (default: all)"
+    )
+    parser.add_argument(
+        "--gamma", type=float, default=10.0, help="the paper observer's γ (default: 10)"
+    )
+    parser.add_argument("--out", default=None, help="write tuning.md, tuning.json, tuned.toml")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.set_defaults(func=_cmd_tune)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -6,7 +6,8 @@
 
 Prints the table (bandwidth, gains, predicted delay, τ̂ noise, detection delay, stability
 margin per family) and Theorem 1's check; `--out DIR` writes `tuning.md`, `tuning.json` and
-`tuned.toml` (a scenario with one case per family).
+`tuned.toml` (a scenario with one case per family). The arguments are declared in
+`ndob.cli` with every other command's, so that building the parser loads no numerics.
 """
 
 from __future__ import annotations
@@ -17,72 +18,6 @@ from pathlib import Path
 from typing import Any
 
 from ndob.errors import ConfigError
-
-
-def numbers(text: str) -> float | list[float]:
-    """A number, or comma-separated numbers (one per joint)."""
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a number or numbers separated by commas, got {text!r}"
-        ) from None
-    return values[0] if len(values) == 1 else values
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The subcommand's arguments."""
-    parser.description = (
-        "For each observer family, the bandwidth that meets a requirement on the estimation "
-        "delay (63 % of a step), the τ̂ noise or the collision-detection delay, predicted "
-        "from the sampled closed loop at rest with computed torque, with the predicted "
-        "delay, noise and stability margin, Theorem 1's check and a scenario that runs the "
-        "recommendations (docs/tuning.md)."
-    )
-    robot = parser.add_mutually_exclusive_group(required=True)
-    robot.add_argument("--model", help="a bundled robot (ndob models), e.g. scara or panda")
-    robot.add_argument(
-        "--scenario",
-        help="a scenario file: its controller model, law gains, control period, [noise] and "
-        "q0 = the reference at t = 0",
-    )
-    parser.add_argument("--case", default=None, help="with --scenario: the case (default: first)")
-    parser.add_argument("--period", type=float, help="control period T, s (with --model)")
-    parser.add_argument("--kp", type=numbers, help="computed torque K_p: a number or a diagonal")
-    parser.add_argument("--kv", type=numbers, help="computed torque K_v: a number or a diagonal")
-    parser.add_argument(
-        "--q0", type=numbers, default=0.0, help="rest configuration, rad or m (default: 0)"
-    )
-    parser.add_argument("--position-std", type=numbers, help="σ of measured q, rad or m")
-    parser.add_argument("--velocity-std", type=numbers, help="σ of measured q̇, rad/s or m/s")
-    parser.add_argument(
-        "--log", help="a contact-free log (mapping TOML or ROS 2 bag) to estimate σ_q, σ_q̇ from"
-    )
-    need = parser.add_mutually_exclusive_group(required=True)
-    need.add_argument("--delay", type=float, help="estimation delay (63 %% of a step) ≤ this, s")
-    need.add_argument("--noise", type=float, help="τ̂ noise σ ≤ this on every joint, N·m")
-    need.add_argument("--detection", type=float, help="collision detection delay ≤ this, s")
-    parser.add_argument(
-        "--step",
-        type=numbers,
-        default=1.0,
-        help="the step disturbance (N·m, per joint) of the delay, and the collision of "
-        "--detection (default: 1 on every joint)",
-    )
-    parser.add_argument(
-        "--threshold-sigmas",
-        type=float,
-        default=5.0,
-        help="--detection threshold per joint, in τ̂ noise deviations (default: 5)",
-    )
-    parser.add_argument(
-        "--families", default=None, help="comma-separated kinds to tune (default: all)"
-    )
-    parser.add_argument(
-        "--gamma", type=float, default=10.0, help="the paper observer's γ (default: 10)"
-    )
-    parser.add_argument("--out", default=None, help="write tuning.md, tuning.json, tuned.toml")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
 def _setup(args: argparse.Namespace) -> tuple[Any, dict[str, Any] | None]:
