@@ -260,3 +260,28 @@ def test_a_pure_super_twisting_joint_is_not_refused_and_flags_are_checked() -> N
     ):
         with pytest.raises(ConfigError, match="check_sampled must be True or False"):
             make()
+
+
+def test_the_modes_an_observer_adds_are_its_error_recursion_s() -> None:
+    """`added_modes` against the closed forms above, where the loop is block triangular:
+    first-order momentum 1 − ωT (forward Euler), second order (1 − ωT) twice (ζ = 1), the
+    current ESO e^{−ωT} three times, the steady Kalman filter a pair of modulus
+    (1 + a)^{−1/2}; each alongside the law's slower poles, which ρ(A) reports instead."""
+    law = closed_loop(None, LAW, POINT)
+    w = 40.0
+    cases = [
+        (MomentumObserver.from_bandwidth(ROD, w), [1.0 - w * T]),
+        (SecondOrderMomentumObserver(ROD, 2 * w, w * w), [1.0 - w * T] * 2),
+        (ExtendedStateObserver(ROD, w), [math.exp(-w * T)] * 3),
+    ]
+    a, _, _ = steady_covariance(w, T)
+    kalman = KalmanDisturbanceObserver.from_bandwidth(ROD, w, sample_time=T)
+    for observer, want in cases:
+        got = closed_loop(observer, LAW, POINT).added_modes(law)
+        got = got[np.abs(got) > 1e-12]  # a state neither reads adds 0 to both sides
+        # a repeated eigenvalue splits by ~ε^{1/m} in floating point
+        np.testing.assert_allclose(np.sort(np.abs(got)), want, atol=1e-4)
+        assert np.max(np.abs(got)) < law.radius()  # what the whole loop's radius hides
+    got = closed_loop(kalman, LAW, POINT).added_modes(law)
+    got = got[np.abs(got) > 1e-12]
+    np.testing.assert_allclose(np.abs(got), [(1 + a) ** -0.5] * 2, rtol=1e-6)

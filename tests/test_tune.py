@@ -35,6 +35,12 @@ def rod_setup() -> Setup:
     return Setup(rod, [0.0], T, ComputedTorque.create(rod, 100.0, 20.0), SIGMA_Q, SIGMA_V)
 
 
+def _law_radius() -> float:
+    from ndob.analysis.sampled import computed_torque_radius
+
+    return computed_torque_radius(100.0, 20.0, T)
+
+
 # ---- closed forms on one joint of constant inertia m = 1/3 ----
 
 
@@ -51,6 +57,10 @@ def test_first_order_momentum_delay_and_noise_closed_forms() -> None:
         want = crossing_time(response[:, None], np.array([FRACTION]), T)[0]
         assert p.delay == pytest.approx(want, rel=1e-9)
         assert p.noise[0] == pytest.approx(w * m * SIGMA_V * math.sqrt(2 / (2 - w * T)), rel=1e-9)
+        # the observer's own margin is its recursion's, 1 − |1 − ωT|; the whole loop's
+        # is the law's (K_p = 100, K_v = 20: poles near 0.99) wherever those are slower
+        assert p.observer_margin == pytest.approx(1.0 - abs(1.0 - w * T), rel=1e-6)
+        assert p.margin == pytest.approx(min(p.observer_margin, 1.0 - _law_radius()), rel=1e-9)
 
 
 def test_first_order_momentum_detection_delay_closed_form() -> None:

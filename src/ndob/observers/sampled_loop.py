@@ -26,7 +26,8 @@ superposition check.
 
 What follows from the matrices (`LoopMatrices`):
 
-- the loop is stable at T iff ρ(A) < 1 (its stability margin is 1 − ρ(A));
+- the loop is stable at T iff ρ(A) < 1 (its stability margin is 1 − ρ(A)); the modes the
+  observer adds to the law's own loop are `added_modes`;
 - the response of τ̂ to a step of τ_d at a control instant is z_{k+1} = A z_k + B_d Δ
   from z₀ = 0, τ̂_k = C z_k (τ̂ at the step instant has not seen it yet);
 - with noise on and τ_d constant, the stationary covariance P of z solves the discrete
@@ -112,6 +113,17 @@ class LoopMatrices:
     def radius(self) -> float:
         """ρ(A): the loop decays iff it is below 1."""
         return float(np.max(np.abs(np.linalg.eigvals(self.transition))))
+
+    def added_modes(self, without: LoopMatrices) -> np.ndarray:
+        """The eigenvalues of this loop's A beyond those of `without` (the same law and
+        point with no observer): each eigenvalue of `without` removes the nearest one left.
+        Where the loop is block triangular (module docs) these are exactly the eigenvalues
+        of the observer's error recursion; otherwise they are the modes the observer adds,
+        as its coupling with the law has moved them."""
+        left = list(np.linalg.eigvals(self.transition))
+        for mode in np.linalg.eigvals(without.transition):
+            left.pop(int(np.argmin(np.abs(np.asarray(left) - mode))))
+        return np.asarray(left)
 
     def step_response(self, step: FloatArray, samples: int) -> FloatArray:
         """τ̂_k for k = 0..samples − 1 after a step Δ = `step` of τ_d at instant 0, noise off,

@@ -48,6 +48,7 @@ class TuningResult:
                     noise=p.noise.tolist(),
                     detection_delay=_finite(p.detection_delay),
                     margin=p.margin,
+                    observer_margin=p.observer_margin,
                 )
             else:
                 row["reason"] = rec.reason

@@ -12,7 +12,11 @@ observer and reads from it (docs/tuning.md):
 - the **collision-detection delay** of a step Δ against the per-joint thresholds
   θ_j = h σ_j (h a number of standard deviations of that noise): the first time any joint's
   τ̂_j crosses θ_j;
-- the **stability margin** 1 − ρ(A) of the whole loop (law and observer).
+- the **stability margin** 1 − ρ(A) of the whole loop (law and observer), and the
+  **observer's margin** 1 − ρ_obs, ρ_obs the largest modulus among the modes the observer
+  adds to the law's own loop (`LoopMatrices.added_modes`): with the model exact these are
+  its error recursion's, which the whole loop's margin hides wherever the law's own poles
+  are the slower.
 
 `crossing_time` is the one definition of "reaches a level" that the predictions and the
 measurements on simulated runs (`ndob.tune.verify`) share.
@@ -145,6 +149,7 @@ class Prediction(PerJoint):
     delays: FloatArray
     noise: FloatArray
     detection_delay: float
+    observer_radius: float
 
     @property
     def stable(self) -> bool:
@@ -152,7 +157,13 @@ class Prediction(PerJoint):
 
     @property
     def margin(self) -> float:
+        """1 − ρ(A), the whole loop's stability margin."""
         return 1.0 - self.radius
+
+    @property
+    def observer_margin(self) -> float:
+        """1 − ρ_obs, the margin of the slowest mode the observer adds (module docs)."""
+        return 1.0 - self.observer_radius
 
 
 def step_response(loop: LoopMatrices, step: FloatArray, levels: FloatArray) -> FloatArray:
@@ -174,10 +185,12 @@ def predict(
     noise standard deviations."""
     loop = closed_loop(observer, setup.law, setup.point())
     radius = loop.radius()
+    added = loop.added_modes(_law_loop(setup))
+    own = float(np.max(np.abs(added))) if added.size else 0.0
     n = setup.n_joints
     if radius >= 1.0:
         inf = np.full(n, math.inf)
-        return Prediction(bandwidth, radius, inf, inf, math.inf)
+        return Prediction(bandwidth, radius, inf, inf, math.inf, own)
     noise = loop.noise_std(setup.position_std, setup.velocity_std)
     thresholds = threshold_sigmas * noise * np.sign(step)
     levels = FRACTION * np.asarray(step, dtype=float)
@@ -186,4 +199,17 @@ def predict(
     values = step_response(loop, step, longest * np.sign(step))
     delays = crossing_time(values, levels, setup.control_period)
     detect = crossing_time(values, np.where(seen, thresholds, np.inf), setup.control_period)
-    return Prediction(bandwidth, radius, delays, noise, float(np.min(detect)))
+    return Prediction(bandwidth, radius, delays, noise, float(np.min(detect)), own)
+
+
+_LAW_LOOPS: dict[int, tuple[Any, LoopMatrices]] = {}
+
+
+def _law_loop(setup: Setup) -> LoopMatrices:
+    """The law's own loop (no observer) at the setup's point, once per setup object."""
+    hit = _LAW_LOOPS.get(id(setup))
+    if hit is None or hit[0] is not setup:
+        hit = (setup, closed_loop(None, setup.law, setup.point()))
+        _LAW_LOOPS.clear()
+        _LAW_LOOPS[id(setup)] = hit
+    return hit[1]

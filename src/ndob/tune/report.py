@@ -17,25 +17,25 @@ def _ms(x: float) -> str:
 
 def table(result: Any) -> str:
     """One row per family: bandwidth and gains, predicted delay, τ̂ noise (largest joint),
-    detection delay, stability margin 1 − ρ."""
+    detection delay, the whole loop's stability margin 1 − ρ and the observer's own 1 − ρ_obs."""
     setup = result.setup
     lines = [
         f"Requirement: {result.requirement.describe()}; T = {setup.control_period:g} s, "
         f"σ_q = {_vector(setup.position_std)}, σ_q̇ = {_vector(setup.velocity_std)}.",
         "",
         "| family | bandwidth (rad/s) | gains | delay (63 %) | τ̂ noise σ (largest joint) | "
-        "detection delay | margin 1 − ρ |",
-        "|---|---|---|---|---|---|---|",
+        "detection delay | margin 1 − ρ | observer's margin 1 − ρ_obs |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for rec in result.recommendations:
         if not rec.found:
-            lines.append(f"| {rec.family.kind} | — | {rec.reason} | | | | |")
+            lines.append(f"| {rec.family.kind} | — | {rec.reason} | | | | | |")
             continue
         p = rec.prediction
         lines.append(
             f"| {rec.family.kind} | {rec.bandwidth:.4g} | {rec.family.gains(setup, rec.bandwidth)} "
             f"| {_ms(p.delay)} | {p.worst_noise:.3g} (joint {int(np.argmax(p.noise)) + 1}) "
-            f"| {_ms(p.detection_delay)} | {p.margin:.3g} |"
+            f"| {_ms(p.detection_delay)} | {p.margin:.3g} | {p.observer_margin:.3g} |"
         )
     if result.theorem1 is not None:
         lines += [
