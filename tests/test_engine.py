@@ -236,6 +236,8 @@ def test_a_loop_calling_a_large_kernel_runs_when_the_kernel_was_compiled_elsewhe
         script = _KARNOPP_RUN.format(shift=shift)
         out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)  # fmt: skip
         assert out.returncode == 0, out.stderr[-2000:]
+        # a loop compiled for the first time has no list yet and no cache to forget
+        assert "is missing" not in out.stderr, out.stderr[-2000:]
         return json.loads(out.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
 
     first = run(0)

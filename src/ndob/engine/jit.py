@@ -271,11 +271,34 @@ def preload_calls(module: Any) -> None:
         for module_name, qualname, args in entries:
             _resolve(getattr(importlib.import_module(module_name), qualname), args)
     except FileNotFoundError:
-        if calls_file in _CALLERS:
+        # a loop never compiled has no list yet (typing writes it) and no cache to forget
+        if calls_file in _CALLERS and _has_cache(module):
             _forget(module, f"{calls} is missing")
     except Exception as exc:  # an unreadable or stale file: compile again
         calls.unlink(missing_ok=True)
         _forget(module, f"{calls} could not be read ({type(exc).__name__}: {exc})")
+
+
+def _entry_caches(module: Any) -> list[Any]:
+    """The numba caches of the composed module's own entry points (not of the kernels it
+    imports, which are cached and valid on their own)."""
+    caches = []
+    for value in vars(module).values():
+        cache = getattr(value, "_cache", None)
+        py_func = getattr(value, "py_func", None)
+        if cache is not None and getattr(py_func, "__module__", None) == module.__name__:
+            caches.append(cache)
+    return caches
+
+
+def _has_cache(module: Any) -> bool:
+    """Whether numba holds cached machine code of one of the module's entry points (its
+    index file is on disk)."""
+    for cache in _entry_caches(module):
+        index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+        if index is not None and Path(index).exists():
+            return True
+    return False
 
 
 def _forget(module: Any, why: str) -> None:
@@ -288,9 +311,8 @@ def _forget(module: Any, why: str) -> None:
         file=sys.stderr,
         flush=True,
     )
-    for value in vars(module).values():
-        cache = getattr(value, "_cache", None)
-        if cache is not None and hasattr(cache, "flush"):
+    for cache in _entry_caches(module):
+        if hasattr(cache, "flush"):
             cache.flush()
 
 
