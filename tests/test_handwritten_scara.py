@@ -9,6 +9,7 @@ sum regrouped changes the last bits, not the 9th decimal) but not for a differen
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,8 +28,12 @@ def _handwritten():  # type: ignore[no-untyped-def]
     spec = importlib.util.spec_from_file_location("handwritten_scara", _FILE)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    # registered by its name, as the benchmark imports it: numba's cache records the module
+    # of the loop's globals, and one written from an unregistered module ('<dynamic>') could
+    # not be loaded by the next run
+    sys.modules.setdefault("handwritten_scara", module)
+    spec.loader.exec_module(sys.modules["handwritten_scara"])
+    return sys.modules["handwritten_scara"]
 
 
 @pytest.mark.parametrize("plant_step", [1e-3, 2.5e-4])

@@ -199,6 +199,17 @@ def test_cli_refuses_a_model_without_its_gains(capsys) -> None:  # type: ignore[
     assert "--model needs --period, --kp, --kv" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("kp", ["nan", "1,x", "inf,1,1,1"])
+def test_cli_refuses_gains_that_are_not_finite_numbers(kp: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Bad numbers stop at the argument, naming it, before any loop is built."""
+    with pytest.raises(SystemExit) as stop:
+        main(["tune", "--model", "scara", "--period", "1e-3", "--kp", kp, "--kv", "20",
+              "--position-std", "1e-5", "--velocity-std", "2e-3", "--delay", "0.05"])  # fmt: skip
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ndob: error: argument --kp:") and kp in err and "Traceback" not in err
+
+
 def test_cli_takes_the_loop_from_a_scenario(capsys) -> None:  # type: ignore[no-untyped-def]
     from ndob.scenario import bundled_scenario
 
