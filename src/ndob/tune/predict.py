@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -106,20 +107,20 @@ class Setup:
         return int(self.model.n_joints)
 
     def point(self) -> RestPoint:
-        return _point(self)
+        """The loop's rest point (`rest_point`), computed once per setup."""
+        return self._point
 
+    def law_loop(self) -> LoopMatrices:
+        """The law's own loop at the rest point (no observer: τ̂ = 0), computed once."""
+        return self._law_loop
 
-_POINTS: dict[int, tuple[Any, RestPoint]] = {}
+    @cached_property
+    def _point(self) -> RestPoint:  # gravity's Jacobian needs 2n calls
+        return rest_point(self.model, self.q0, self.control_period)
 
-
-def _point(setup: Setup) -> RestPoint:
-    """rest_point of the setup, once per setup object (gravity's Jacobian needs 2n calls)."""
-    hit = _POINTS.get(id(setup))
-    if hit is None or hit[0] is not setup:
-        hit = (setup, rest_point(setup.model, setup.q0, setup.control_period))
-        _POINTS.clear()
-        _POINTS[id(setup)] = hit
-    return hit[1]
+    @cached_property
+    def _law_loop(self) -> LoopMatrices:
+        return closed_loop(None, self.law, self.point())
 
 
 class PerJoint:
@@ -185,7 +186,7 @@ def predict(
     noise standard deviations."""
     loop = closed_loop(observer, setup.law, setup.point())
     radius = loop.radius()
-    added = loop.added_modes(_law_loop(setup))
+    added = loop.added_modes(setup.law_loop())
     own = float(np.max(np.abs(added))) if added.size else 0.0
     n = setup.n_joints
     if radius >= 1.0:
@@ -200,16 +201,3 @@ def predict(
     delays = crossing_time(values, levels, setup.control_period)
     detect = crossing_time(values, np.where(seen, thresholds, np.inf), setup.control_period)
     return Prediction(bandwidth, radius, delays, noise, float(np.min(detect)), own)
-
-
-_LAW_LOOPS: dict[int, tuple[Any, LoopMatrices]] = {}
-
-
-def _law_loop(setup: Setup) -> LoopMatrices:
-    """The law's own loop (no observer) at the setup's point, once per setup object."""
-    hit = _LAW_LOOPS.get(id(setup))
-    if hit is None or hit[0] is not setup:
-        hit = (setup, closed_loop(None, setup.law, setup.point()))
-        _LAW_LOOPS.clear()
-        _LAW_LOOPS[id(setup)] = hit
-    return hit[1]
