@@ -190,6 +190,7 @@ def test_cli_writes_the_table_json_and_scenario(tmp_path: Path, capsys) -> None:
     assert [row["family"] for row in data["families"]] == ["momentum", "kalman"]
     assert all(max(row["noise"]) <= 0.05 for row in data["families"])
     assert (out / "tuning.md").read_text().startswith("Requirement:")
+    assert "q₀ = 0," in (out / "tuning.md").read_text()  # the rest point, defaulted, is stated
     load_scenario(out / "tuned.toml")
 
 

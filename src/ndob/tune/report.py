@@ -21,6 +21,7 @@ def table(result: Any) -> str:
     setup = result.setup
     lines = [
         f"Requirement: {result.requirement.describe()}; T = {setup.control_period:g} s, "
+        f"q₀ = {_vector(setup.q0)}, "
         f"σ_q = {_vector(setup.position_std)}, σ_q̇ = {_vector(setup.velocity_std)}.",
         "",
         "| family | bandwidth (rad/s) | gains | delay (63 %) | τ̂ noise σ (largest joint) | "
